@@ -1,0 +1,83 @@
+"""Configs of the catching task (paper Sec. IV-B) and its PPO runner; variants are a few lines."""
+
+from __future__ import annotations
+
+from legged_catch.config import ConfigNode
+from legged_catch.envs.legged_robot_cfg import LeggedRobotCfg
+
+LEGS = ("LF", "LH", "RF", "RH")
+
+
+class AnymalCCatchCfg(LeggedRobotCfg):
+    class asset(LeggedRobotCfg.asset):
+        joint_names = [f"{leg}_{j}" for leg in LEGS for j in ("HAA", "HFE", "KFE")]
+        foot_geoms = [f"{leg}_FOOT" for leg in LEGS]
+        termination_bodies = ["base"] + [f"{leg}_THIGH" for leg in LEGS]
+        net_site = "net_center"
+
+    class init_state(LeggedRobotCfg.init_state):
+        default_joint_angles = {
+            **{f"{leg}_HAA": 0.0 for leg in LEGS},
+            "LF_HFE": 0.4, "RF_HFE": 0.4, "LH_HFE": -0.4, "RH_HFE": -0.4,
+            "LF_KFE": -0.8, "RF_KFE": -0.8, "LH_KFE": 0.8, "RH_KFE": 0.8,
+        }
+
+    class targets(ConfigNode):
+        """Target net positions: around the current net position, in base-frame axes."""
+        range_x = 0.30
+        range_y = 0.80
+        range_z = 0.15
+        resample_interval_s = 1.0
+        resample_probability = 0.2
+
+    class observations(LeggedRobotCfg.observations):
+        policy = ["impact_point_b", "projected_gravity", "base_lin_vel", "base_ang_vel", "dof_pos", "dof_vel",
+                  "actions"]
+
+    class rewards(LeggedRobotCfg.rewards):
+        tracking_sigma = 0.1  # r_tr = exp(-|p_target - p_net|^2 / sigma), the paper's exp(-10 d^2)
+        scales = {"tracking": 4.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05, "dof_vel": -3e-6, "dof_acc": -5e-7,
+                  "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
+
+
+class AnymalCCatchFlatCfg(AnymalCCatchCfg):
+    class terrain(AnymalCCatchCfg.terrain):
+        kind = "flat"
+
+
+class AnymalCCatchPPOCfg(ConfigNode):
+    """rsl-rl-lib 5.5.1 OnPolicyRunner settings (legged_gym's ANYmal C PPO values)."""
+    seed = 1
+    num_steps_per_env = 24
+    max_iterations = 1500
+    save_interval = 50
+    experiment_name = "anymal_c_catch"
+    obs_groups = {"actor": ["policy"], "critic": ["critic"]}
+
+    class actor(ConfigNode):
+        class_name = "MLPModel"
+        hidden_dims = [512, 256, 128]  # with input and output layers: the paper's five-layer MLP
+        activation = "elu"
+        obs_normalization = False
+        distribution_cfg = {"class_name": "GaussianDistribution", "init_std": 1.0}
+
+    class critic(ConfigNode):
+        class_name = "MLPModel"
+        hidden_dims = [512, 256, 128]
+        activation = "elu"
+        obs_normalization = False
+
+    class algorithm(ConfigNode):
+        class_name = "PPO"
+        value_loss_coef = 1.0
+        use_clipped_value_loss = True
+        clip_param = 0.2
+        entropy_coef = 0.01
+        num_learning_epochs = 5
+        num_mini_batches = 4
+        learning_rate = 1.0e-3
+        schedule = "adaptive"
+        gamma = 0.99
+        lam = 0.95
+        desired_kl = 0.01
+        max_grad_norm = 1.0

@@ -1,0 +1,86 @@
+"""The catching task: put the net centre on a target point that jumps around it (paper Sec. IV-B).
+
+Targets are drawn around the current net position in base-frame axes and then held fixed in the
+world, so the robot must lean, crouch or step to reach them; the policy sees the target in the
+base frame, which onboard is the predicted impact point.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import torch
+
+from legged_catch.envs.anymal_c_catch.config import AnymalCCatchCfg
+from legged_catch.envs.legged_robot import LeggedRobot
+from legged_catch.envs.observations import observation
+from legged_catch.envs.rewards import reward
+from legged_catch.envs.torch_math import quat_rotate, quat_rotate_inverse
+
+
+class AnymalCCatch(LeggedRobot):
+    cfg: AnymalCCatchCfg
+
+    def _init_buffers(self) -> None:
+        super()._init_buffers()
+        self.net_offset_b = torch.as_tensor(self._net_offset_in_base(), dtype=torch.float32,
+                                            device=self.device).repeat(self.num_envs, 1)
+        self.target_pos_w = torch.zeros(self.num_envs, 3, device=self.device)
+        t = self.cfg.targets
+        self._target_range = torch.tensor([t.range_x, t.range_y, t.range_z], device=self.device)
+
+    def _net_offset_in_base(self) -> np.ndarray:
+        """The net is rigid on the base: its centre's base-frame position, read from the model."""
+        m = self.mj_model
+        site = self._id(mujoco.mjtObj.mjOBJ_SITE, self.cfg.asset.net_site)
+        d = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, d)
+        rot = d.xmat[self.base_body].reshape(3, 3)
+        return rot.T @ (d.site_xpos[site] - d.xpos[self.base_body])
+
+    # -- quantities the evaluation reads ------------------------------------------------------
+    @property
+    def net_pos_w(self) -> torch.Tensor:
+        return self.sim.qpos[:, 0:3] + quat_rotate(self.sim.qpos[:, 3:7], self.net_offset_b)
+
+    @property
+    def net_pos_b(self) -> torch.Tensor:
+        """Net centre in the base frame (num_envs, 3)."""
+        return self.net_offset_b
+
+    @property
+    def target_pos_b(self) -> torch.Tensor:
+        """Target net position in the base frame (num_envs, 3): the policy's impact-point input."""
+        return quat_rotate_inverse(self.sim.qpos[:, 3:7], self.target_pos_w - self.sim.qpos[:, 0:3])
+
+    # -- targets ------------------------------------------------------------------------------
+    def sample_targets(self, env_ids: torch.Tensor) -> None:
+        """New targets for ``env_ids``: uniform box around the current net position, base-frame axes."""
+        if len(env_ids) == 0:
+            return
+        u = torch.rand(len(env_ids), 3, device=self.device, generator=self.gen)
+        offset_b = (2.0 * u - 1.0) * self._target_range
+        quat = self.sim.qpos[env_ids, 3:7]
+        self.target_pos_w[env_ids] = self.net_pos_w[env_ids] + quat_rotate(quat, offset_b)
+
+    def _reset_task(self, env_ids: torch.Tensor) -> None:
+        self.sample_targets(env_ids)
+
+    def _post_physics_step_callback(self) -> None:
+        super()._post_physics_step_callback()
+        t = self.cfg.targets
+        every = int(round(t.resample_interval_s / self.dt))
+        due = (self.episode_length_buf % every == 0) & (self.episode_length_buf > 0)
+        lucky = torch.rand(self.num_envs, device=self.device, generator=self.gen) < t.resample_probability
+        self.sample_targets((due & lucky).nonzero(as_tuple=False).flatten())
+
+
+@observation("impact_point_b")
+def impact_point_b(env: AnymalCCatch) -> torch.Tensor:
+    return env.target_pos_b
+
+
+@reward("tracking")
+def tracking(env: AnymalCCatch) -> torch.Tensor:
+    error = torch.sum(torch.square(env.target_pos_w - env.net_pos_w), dim=1)
+    return torch.exp(-error / env.cfg.rewards.tracking_sigma)

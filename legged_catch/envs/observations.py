@@ -1,0 +1,113 @@
+"""Observation terms by name, and the observation layout as data.
+
+Each term is a small function of the task returning (num_envs, size). A group ("policy",
+"critic") is a list of term names; its layout (names, sizes, scales, noise) is data that the ONNX
+metadata and the onboard runner read back, so no code hard-codes observation indices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Callable
+
+import torch
+
+if TYPE_CHECKING:
+    from legged_catch.envs.legged_robot import LeggedRobot
+
+ObsFn = Callable[["LeggedRobot"], torch.Tensor]
+OBSERVATIONS: dict[str, ObsFn] = {}
+
+
+def observation(name: str) -> Callable[[ObsFn], ObsFn]:
+    """Register an observation term under ``name``."""
+
+    def wrap(fn: ObsFn) -> ObsFn:
+        if name in OBSERVATIONS:
+            raise ValueError(f"observation term {name!r} is registered twice")
+        OBSERVATIONS[name] = fn
+        return fn
+
+    return wrap
+
+
+@dataclass(frozen=True)
+class ObsTerm:
+    """One slice of an observation vector: value = clip((raw - offset) * scale + noise)."""
+
+    name: str
+    size: int
+    scale: float
+    noise: float           # half-width of uniform noise, in raw units (legged_gym convention)
+    offset: str | None = None  # name of a reference subtracted first (e.g. "default_joint_pos")
+
+
+class ObservationGroup:
+    """Concatenates named terms; adds uniform noise when ``noisy``."""
+
+    def __init__(self, terms: list[ObsTerm], noisy: bool, clip: float):
+        unknown = [t.name for t in terms if t.name not in OBSERVATIONS]
+        if unknown:
+            raise KeyError(f"unknown observation terms {unknown}; known: {sorted(OBSERVATIONS)}")
+        self.terms, self.noisy, self.clip = terms, noisy, clip
+        self.size = sum(t.size for t in terms)
+
+    def compute(self, env: "LeggedRobot") -> torch.Tensor:
+        parts = []
+        for term in self.terms:
+            raw = OBSERVATIONS[term.name](env)
+            if raw.shape[1] != term.size:
+                raise RuntimeError(f"observation {term.name!r} has size {raw.shape[1]}, layout says {term.size}")
+            if self.noisy and term.noise > 0:
+                raw = raw + (2.0 * torch.rand_like(raw) - 1.0) * term.noise
+            parts.append(raw * term.scale)
+        return torch.cat(parts, dim=1).clamp(-self.clip, self.clip)
+
+    def layout(self) -> list[dict]:
+        return [asdict(t) for t in self.terms]
+
+
+# -- terms shared by legged tasks -------------------------------------------------------------
+@observation("projected_gravity")
+def projected_gravity(env: "LeggedRobot") -> torch.Tensor:
+    return env.projected_gravity
+
+
+@observation("base_lin_vel")
+def base_lin_vel(env: "LeggedRobot") -> torch.Tensor:
+    return env.base_lin_vel
+
+
+@observation("base_ang_vel")
+def base_ang_vel(env: "LeggedRobot") -> torch.Tensor:
+    return env.base_ang_vel
+
+
+@observation("dof_pos")
+def dof_pos(env: "LeggedRobot") -> torch.Tensor:
+    return env.dof_pos - env.default_dof_pos
+
+
+@observation("dof_vel")
+def dof_vel(env: "LeggedRobot") -> torch.Tensor:
+    return env.dof_vel
+
+
+@observation("actions")
+def actions(env: "LeggedRobot") -> torch.Tensor:
+    return env.actions
+
+
+@observation("friction")
+def friction(env: "LeggedRobot") -> torch.Tensor:
+    return env.domain.friction[:, None]
+
+
+@observation("added_mass")
+def added_mass(env: "LeggedRobot") -> torch.Tensor:
+    return env.domain.added_mass[:, None]
+
+
+@observation("foot_contacts")
+def foot_contacts(env: "LeggedRobot") -> torch.Tensor:
+    return env.foot_contacts.float()
