@@ -1,0 +1,1 @@
+"""Training workflow pieces shared by the scripts: run folders, checkpoints, runner construction."""

@@ -1,0 +1,45 @@
+"""Run folders ``logs/<task>/<YYYY-mm-dd_HH-MM-SS>_<run_name>/`` and checkpoint look-up (legged_gym's layout)."""
+
+from __future__ import annotations
+
+import re
+from datetime import datetime
+from pathlib import Path
+
+from legged_catch import ROOT_DIR
+
+LOG_ROOT = ROOT_DIR / "logs"
+_CHECKPOINT = re.compile(r"model_(\d+)\.pt$")
+
+
+def new_run_dir(task: str, run_name: str = "", root: Path = LOG_ROOT) -> Path:
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    return Path(root) / task / (f"{stamp}_{run_name}" if run_name else stamp)
+
+
+def find_run(task: str, load_run: str = "-1", root: Path = LOG_ROOT) -> Path:
+    """A run folder: ``-1`` means the newest one; otherwise a folder name or a path."""
+    if load_run not in ("-1", "") and Path(load_run).is_dir():
+        return Path(load_run)
+    task_dir = Path(root) / task
+    runs = sorted(p for p in task_dir.glob("*") if p.is_dir() and any(p.glob("model_*.pt")))
+    if not runs:
+        raise FileNotFoundError(f"no run with checkpoints under {task_dir}")
+    if load_run in ("-1", ""):
+        return runs[-1]
+    match = task_dir / load_run
+    if not match.is_dir():
+        raise FileNotFoundError(f"run {load_run!r} not found under {task_dir}; have: {[p.name for p in runs]}")
+    return match
+
+
+def find_checkpoint(run_dir: Path, checkpoint: int = -1) -> Path:
+    """``model_<checkpoint>.pt`` in ``run_dir``; ``-1`` picks the highest iteration."""
+    found = {int(m.group(1)): p for p in Path(run_dir).glob("model_*.pt") if (m := _CHECKPOINT.search(p.name))}
+    if not found:
+        raise FileNotFoundError(f"no model_*.pt checkpoint in {run_dir}")
+    if checkpoint == -1:
+        return found[max(found)]
+    if checkpoint not in found:
+        raise FileNotFoundError(f"checkpoint model_{checkpoint}.pt not in {run_dir}; have {sorted(found)}")
+    return found[checkpoint]

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""How well the policy puts the net on target: distance 1 s after each target change, fall rate.
+
+    python scripts/evaluate_tracking.py --num_envs 256 --device cuda:0      # newest run's checkpoint
+    python scripts/evaluate_tracking.py --onnx resources/policies/anymal_c_catch/policy.onnx --num_envs 16
+
+Every env runs one full episode (20 s) with observation noise, friction and mass randomisation
+(pushes off unless --pushes). After each target change (and at the start) the net-to-target
+distance is sampled --delay seconds later. Fall rate = share of episodes ended by base or thigh
+contact before the time-out. Prints a table and optionally writes --json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from legged_catch.registry import task_registry
+from legged_catch.training.cli import add_checkpoint_args, add_task_args, default_device
+from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
+from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
+
+
+def evaluate(env, policy, delay_s: float = 1.0, seconds: float | None = None) -> dict:
+    """Run ``policy`` on ``env`` for one episode per world; collect distances and falls."""
+    n, dev = env.num_envs, env.device
+    steps = int(round((seconds or env.max_episode_length_s) / env.dt))
+    delay = int(round(delay_s / env.dt))
+    since_change = torch.zeros(n, dtype=torch.long, device=dev)
+    last_target = env.target_pos_w.clone()
+    first_episode = torch.ones(n, dtype=torch.bool, device=dev)
+    fell = torch.zeros(n, dtype=torch.bool, device=dev)
+    env.episode_length_buf[:] = 0
+    samples, distance_trace = [], []
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(steps):
+            obs, _, dones, extras = env.step(policy(obs["policy"]))
+            falls = dones & ~extras["time_outs"]
+            fell |= falls & first_episode
+            first_episode &= ~dones
+            changed = (env.target_pos_w - last_target).norm(dim=1) > 1e-6
+            since_change = torch.where(changed | dones, torch.zeros_like(since_change), since_change + 1)
+            last_target = env.target_pos_w.clone()
+            dist = (env.net_pos_w - env.target_pos_w).norm(dim=1)
+            distance_trace.append(dist.mean().item())
+            take = (since_change == delay) & first_episode
+            samples.append(dist[take].cpu())
+    d = torch.cat(samples).numpy() if samples else np.zeros(0)
+    return {
+        "num_envs": n, "seconds": steps * env.dt, "delay_s": delay_s, "num_samples": int(d.size),
+        "mean_distance_m": float(d.mean()) if d.size else float("nan"),
+        "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
+        "fall_rate": float(fell.float().mean().item()),
+        "health": dict(env.unhealthy_counts),
+        "mean_distance_trace_m": distance_trace,
+    }
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_task_args(p, num_envs=64)
+    add_checkpoint_args(p)
+    p.add_argument("--log_root", default=str(LOG_ROOT))
+    p.add_argument("--onnx", default=None, help="evaluate this ONNX policy instead of a checkpoint")
+    p.add_argument("--delay", type=float, default=1.0, help="seconds after a target change to sample")
+    p.add_argument("--seconds", type=float, default=None, help="evaluation length (default: one episode)")
+    p.add_argument("--pushes", action="store_true", help="keep random pushes on")
+    p.add_argument("--json", default=None)
+    args = p.parse_args(argv)
+    device = args.device or default_device()
+    overrides = {"env": {"num_envs": args.num_envs}, "domain_rand": {"push_robots": args.pushes}}
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    env_cfg, runner_cfg = task_registry.make_cfgs(args.task, overrides)
+    env = task_registry.make_env(args.task, env_cfg, device)
+    if args.onnx:
+        policy, source = load_onnx_policy(Path(args.onnx), env.obs_groups["policy"].size), args.onnx
+    else:
+        ckpt = find_checkpoint(find_run(args.task, args.load_run, root=Path(args.log_root)), args.checkpoint)
+        policy, source = load_checkpoint_policy(env, runner_cfg, ckpt, device), str(ckpt)
+    result = evaluate(env, policy, args.delay, args.seconds)
+    result.update({"policy": source, "device": device, "task": args.task})
+    print(f"\npolicy {source} on {device}, {args.task}, {args.num_envs} envs, {result['seconds']:.0f} s")
+    print(f"{'samples':>8} {'mean dist [m]':>14} {'p95 dist [m]':>13} {'fall rate':>10}")
+    print(f"{result['num_samples']:>8} {result['mean_distance_m']:>14.4f} {result['p95_distance_m']:>13.4f} "
+          f"{result['fall_rate']:>10.3f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
