@@ -60,8 +60,9 @@ def leg(name: str, sx: int, sy: int) -> str:
         <body name="{name}_THIGH" pos="{fmt(*mirror(HFE_FROM_HAA, sx, sy))}">
           {inertial(THIGH, sx, sy)}
           <joint name="{name}_HFE" axis="0 1 0" range="-9.42 9.42"/>
-          <geom name="{name}_THIGH_knee" class="collision" type="cylinder" size="0.06 0.04"
-                pos="{fmt(*mirror(KFE_FROM_HFE, sx, sy))}" zaxis="0 1 0"/>
+          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long); a sphere of its radius collides far cheaper -->
+          <geom name="{name}_THIGH_knee" class="collision" type="sphere" size="0.06"
+                pos="{fmt(*mirror(KFE_FROM_HFE, sx, sy))}"/>
           <geom name="{name}_THIGH_link" class="collision" type="capsule" size="0.04"
                 fromto="{fmt(0, 0.05 * sy, -0.03, 0, 0.08 * sy, -0.22)}"/>
           <body name="{name}_SHANK" pos="{fmt(*mirror(KFE_FROM_HFE, sx, sy))}">
