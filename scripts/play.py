@@ -51,7 +51,9 @@ def select_headless_gl() -> str | None:
 GL_BACKEND = select_headless_gl()  # must run before the imports below load mujoco
 
 import argparse  # noqa: E402
+import pickle  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
+from typing import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import cv2  # noqa: E402
@@ -62,13 +64,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from tensordict import TensorDict  # noqa: E402
 
+from legged_catch.config import ConfigNode  # noqa: E402
+from legged_catch.envs.anymal_c_catch import AnymalCCatch  # noqa: E402
 from legged_catch.registry import task_registry  # noqa: E402
 from legged_catch.training.cli import add_checkpoint_args, add_task_args, default_device  # noqa: E402
 from legged_catch.training.runner import make_runner  # noqa: E402
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run  # noqa: E402
 
-VIDEO_FPS = 25            # frames per second of the video; frames are every k-th control step
+Policy = Callable[[TensorDict], torch.Tensor]
 TARGET_CHANGE_TOL = 1e-6  # m; a larger jump of the world-frame target between steps is a new target
 
 
@@ -77,6 +82,7 @@ class VideoCfg:
     """Image size, a tracking camera that looks at the base from behind-left and above, what is drawn."""
     height: int = 480
     width: int = 640
+    fps: float = 25.0         # wanted frame rate; frames are taken every round(1 / (fps * dt)) control steps
     distance: float = 2.5     # m
     azimuth: float = 135.0    # deg
     elevation: float = -20.0  # deg
@@ -101,8 +107,10 @@ class PlayTrace:
 class TrackingVideo:
     """World 0 rendered offscreen with MuJoCo's renderer and written as an mp4 (OpenCV, mp4v)."""
 
-    def __init__(self, env, path: Path, fps: float, cam: VideoCfg = VideoCfg()):
+    def __init__(self, env: AnymalCCatch, path: Path, cam: VideoCfg = VideoCfg()):
         self.env, self.path = env, Path(path)
+        self.frame_every = max(1, int(round(1.0 / (cam.fps * env.dt))))
+        self.fps = 1.0 / (self.frame_every * env.dt)
         body = mujoco.mj_name2id(env.mj_model, mujoco.mjtObj.mjOBJ_BODY, cam.target_body)
         if body < 0 or env.mj_model.body_mocapid[body] < 0:
             raise KeyError(f"the model has no mocap body {cam.target_body!r} to mark the target")
@@ -115,7 +123,8 @@ class TrackingVideo:
         self.scene_option = mujoco.MjvOption()
         self.scene_option.geomgroup[:] = [g in cam.geom_groups for g in range(len(self.scene_option.geomgroup))]
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (cam.width, cam.height))
+        fourcc = cv2.VideoWriter_fourcc(*"mp4v")
+        self.writer = cv2.VideoWriter(str(self.path), fourcc, self.fps, (cam.width, cam.height))
         if not self.writer.isOpened():
             self.renderer.close()
             raise OSError(f"OpenCV cannot write an mp4 video to {self.path}")
@@ -137,7 +146,7 @@ class TrackingVideo:
         return self.frames
 
 
-def rollout(env, policy, steps: int, video: TrackingVideo | None = None, frame_every: int = 1) -> PlayTrace:
+def rollout(env: AnymalCCatch, policy: Policy, steps: int, video: TrackingVideo | None = None) -> PlayTrace:
     """Step ``env`` with the deterministic ``policy`` and record distances, target changes and resets."""
     distance = np.zeros((steps, env.num_envs), dtype=np.float32)
     changed = np.zeros((steps, env.num_envs), dtype=bool)
@@ -153,7 +162,7 @@ def rollout(env, policy, steps: int, video: TrackingVideo | None = None, frame_e
             distance[k] = (env.net_pos_w - env.target_pos_w).norm(dim=1).cpu().numpy()
             changed[k] = ((env.target_pos_w - last_target).norm(dim=1) > TARGET_CHANGE_TOL).cpu().numpy()
             reset[k] = dones.cpu().numpy()
-            if video and (k + 1) % frame_every == 0:
+            if video and (k + 1) % video.frame_every == 0:
                 video.add_frame()
             if (k + 1) % report_every == 0:
                 print(f"[play] {(k + 1) * env.dt:5.1f} / {steps * env.dt:.1f} s, mean distance "
@@ -222,7 +231,7 @@ def check_args(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         p.error(f"--plot must end in .png, got {args.plot}")
 
 
-def make_play_env(task: str, num_envs: int, device: str, seed: int | None):
+def make_play_env(task: str, num_envs: int, device: str, seed: int | None) -> tuple[AnymalCCatch, ConfigNode]:
     """The task with noise, friction / mass randomisation and pushes off, and its runner config."""
     overrides = {"env": {"num_envs": num_envs}, "noise": {"add_noise": False},
                  "domain_rand": {"randomize_friction": False, "randomize_base_mass": False, "push_robots": False}}
@@ -232,10 +241,10 @@ def make_play_env(task: str, num_envs: int, device: str, seed: int | None):
     return task_registry.make_env(task, env_cfg, device), runner_cfg
 
 
-def open_video(env, path: Path, fps: float) -> TrackingVideo | None:
+def open_video(env: AnymalCCatch, path: Path) -> TrackingVideo | None:
     """The video writer, or None with a message saying why rendering is not possible here."""
     try:
-        return TrackingVideo(env, path, fps)
+        return TrackingVideo(env, path)
     except Exception as e:  # GL backends fail with many different exception types
         print(f"[play] no video: offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} "
               f"({type(e).__name__}: {e}). Set MUJOCO_GL=egl or osmesa (apt-get install libosmesa6).")
@@ -259,17 +268,16 @@ def main(argv=None) -> int:
     runner = make_runner(env, runner_cfg, None, device)
     try:
         runner.load(str(checkpoint), map_location=device)
-    except (RuntimeError, KeyError) as e:
-        parser.error(f"checkpoint {checkpoint} does not fit task {args.task!r}: {e}")
+    except (RuntimeError, KeyError, ValueError, EOFError, pickle.UnpicklingError) as e:
+        parser.error(f"cannot load {checkpoint} for task {args.task!r} (corrupt, or trained for another task): "
+                     f"{type(e).__name__}: {e}")
     policy = runner.get_inference_policy(device)
 
     steps = max(1, int(round(args.seconds / env.dt)))
-    frame_every = max(1, int(round(1.0 / (VIDEO_FPS * env.dt))))
-    video = None if args.no_video else open_video(env, Path(args.video or run_dir / "play.mp4"),
-                                                  1.0 / (frame_every * env.dt))
+    video = None if args.no_video else open_video(env, Path(args.video or run_dir / "play.mp4"))
     t1 = time.time()
     try:
-        trace = rollout(env, policy, steps, video, frame_every)
+        trace = rollout(env, policy, steps, video)
     finally:
         frames = video.close() if video else 0
     print(f"[play] {steps} steps in {time.time() - t1:.1f} s")
@@ -278,7 +286,7 @@ def main(argv=None) -> int:
 
     print(f"\n{summary_table(trace)}")
     if video:
-        print(f"[play] video: {video.path} ({frames} frames at {1.0 / (frame_every * env.dt):g} fps)")
+        print(f"[play] video: {video.path} ({frames} frames at {video.fps:g} fps)")
     print(f"[play] plot: {plot_path}")
     return 0
 

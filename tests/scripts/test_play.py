@@ -76,6 +76,16 @@ def test_missing_checkpoint_is_a_clear_error(play, tmp_path, capsys):
     assert "no run with checkpoints" in capsys.readouterr().err
 
 
+def test_corrupt_checkpoint_is_a_clear_error(play, trained_root, tmp_path, capsys):
+    run = tmp_path / "anymal_c_catch" / "broken_run"
+    run.mkdir(parents=True)
+    (run / "model_3.pt").write_text("not a checkpoint")
+    with pytest.raises(SystemExit) as exit_info:
+        play.main(["--log_root", str(tmp_path), "--device", "cpu", "--num_envs", "1", "--no_video"])
+    assert exit_info.value.code == 2
+    assert "cannot load" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--num_envs", "0"], "--num_envs must be >= 1"),
     (["--seconds", "-1"], "--seconds must be > 0"),
