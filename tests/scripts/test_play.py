@@ -9,7 +9,9 @@ import sys
 from pathlib import Path
 
 import cv2
+import numpy as np
 import pytest
+import torch
 
 from legged_catch import ROOT_DIR
 
@@ -67,6 +69,50 @@ def test_play_writes_plot_video_and_table(play, trained_root, tmp_path):
         assert frames[0].std() > 10  # a scene, not a blank image
     else:
         assert "no video" in done.stdout and not video.exists()
+
+
+class ScriptedEnv:
+    """Two worlds whose net walks +x 1 cm per step; env 1's target jumps at step 3, env 0 resets at step 4."""
+    num_envs, dt = 2, 0.02
+    unhealthy_counts = {"overflow": 0, "nonfinite": 0}
+
+    def __init__(self, nan_at: int | None = None):
+        self.k, self.nan_at = 0, nan_at
+        self.net_pos_w = torch.zeros(2, 3)
+        self.target_pos_w = torch.tensor([[0.5, 0.0, 0.0], [0.0, 0.3, 0.0]])
+
+    def get_observations(self):
+        return {"policy": torch.zeros(2, 1)}
+
+    def step(self, actions):
+        self.k += 1
+        self.net_pos_w[:, 0] += 0.01
+        if self.k == 3:
+            self.target_pos_w[1] = torch.tensor([0.0, -0.3, 0.0])
+        if self.k == self.nan_at:
+            self.net_pos_w[1] = float("nan")
+        dones = torch.tensor([self.k == 4, False])
+        return self.get_observations(), torch.zeros(2), dones, {}
+
+
+def test_rollout_records_distances_target_changes_and_resets(play, tmp_path):
+    trace = play.rollout(ScriptedEnv(), lambda obs: torch.zeros(2, 12), steps=5)
+    expected_env0 = 0.5 - 0.01 * np.arange(1, 6)
+    np.testing.assert_allclose(trace.distance[:, 0], expected_env0, atol=1e-6)
+    np.testing.assert_allclose(trace.distance[:, 1], np.hypot(0.01 * np.arange(1, 6), 0.3), atol=1e-6)
+    assert np.argwhere(trace.target_changed).tolist() == [[2, 1]]  # step 3 (row 2), env 1
+    assert np.argwhere(trace.reset).tolist() == [[3, 0]]
+    np.testing.assert_allclose(trace.time, 0.02 * np.arange(1, 6))
+    rows = play.summary_table(trace).splitlines()
+    assert rows[1].split()[:3] == ["0", f"{expected_env0.mean():.4f}", f"{expected_env0.max():.4f}"]
+    assert rows[-1].split()[3:] == ["1", "1"]
+    play.plot_distances(trace, tmp_path / "d.png", "scripted")
+    assert cv2.imread(str(tmp_path / "d.png")) is not None
+
+
+def test_rollout_rejects_non_finite_distances(play):
+    with pytest.raises(FloatingPointError, match=r"not finite in envs \[1\] at t = 0.04 s"):
+        play.rollout(ScriptedEnv(nan_at=2), lambda obs: torch.zeros(2, 12), steps=5)
 
 
 def test_missing_checkpoint_is_a_clear_error(play, tmp_path, capsys):
