@@ -64,7 +64,7 @@ def evaluate(env, policy, delay_s: float = 1.0, seconds: float | None = None) ->
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_task_args(p, num_envs=64)
+    add_task_args(p, num_envs=64, num_envs_help="number of parallel worlds (default 64)")
     add_checkpoint_args(p)
     p.add_argument("--log_root", default=str(LOG_ROOT))
     p.add_argument("--onnx", default=None, help="evaluate this ONNX policy instead of a checkpoint")

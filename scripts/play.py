@@ -208,7 +208,7 @@ def summary_table(trace: PlayTrace) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_task_args(p, num_envs=4)
+    add_task_args(p, num_envs=4, num_envs_help="number of worlds to play (default 4; the video shows world 0)")
     add_checkpoint_args(p)
     p.add_argument("--seconds", type=float, default=8.0, help="simulated time to play")
     p.add_argument("--log_root", default=str(LOG_ROOT), help="folder for runs (default: <repo>/logs)")

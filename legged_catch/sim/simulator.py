@@ -89,21 +89,32 @@ class Simulator:
         return wp.to_torch(getattr(self.model, name))
 
     # -- stepping ------------------------------------------------------------------------------
-    def _stream_scope(self):
+    def _launch_scope(self):
+        """Launch on torch's current stream so torch work before/after is ordered without syncs."""
         if self.wp_device.is_cuda:
             return wp.ScopedStream(wp.stream_from_torch(torch.cuda.current_stream(self.torch_device)))
         return wp.ScopedDevice(self.wp_device)
 
     def _capture(self, fn) -> "wp.Graph":
-        with self._stream_scope():
-            fn()  # compile and warm up outside the capture
+        """Warm up (compiles kernels), then record ``fn`` as a graph. CUDA cannot capture on torch's
+        legacy default stream, so capture happens on a stream of its own, after a device sync."""
+        with self._launch_scope():
+            fn()
+        if self.wp_device.is_cuda:
+            torch.cuda.synchronize(self.torch_device)
+            scope = wp.ScopedStream(wp.Stream(self.wp_device))
+        else:
+            scope = wp.ScopedDevice(self.wp_device)
+        with scope:
             with wp.ScopedCapture() as capture:
                 fn()
+        if self.wp_device.is_cuda:
+            wp.synchronize_device(self.wp_device)
         return capture.graph
 
     def step(self) -> None:
         """Advance every world by one physics step (model timestep)."""
-        with self._stream_scope():
+        with self._launch_scope():
             wp.capture_launch(self._step_graph)
 
     # -- resets and health ---------------------------------------------------------------------

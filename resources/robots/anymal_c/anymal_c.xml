@@ -75,6 +75,8 @@
             <joint name="LF_KFE" axis="0 1 0" range="-9.42 9.42"/>
             <geom name="LF_SHANK_link" class="collision" type="capsule" size="0.0175"
                   fromto="0 0 0 0.044 0.00655 -0.15775"/>
+            <geom class="visual" type="capsule" size="0.0175"
+                  fromto="0.044 0.00655 -0.15775 0.088 0.0131 -0.3155"/>
             <geom name="LF_FOOT" class="foot" type="sphere" size="0.03"
                   pos="0.088 0.0131 -0.3155"/>
             <site name="LF_FOOT" pos="0.088 0.0131 -0.3155" size="0.01"/>
@@ -98,6 +100,8 @@
             <joint name="LH_KFE" axis="0 1 0" range="-9.42 9.42"/>
             <geom name="LH_SHANK_link" class="collision" type="capsule" size="0.0175"
                   fromto="0 0 0 -0.044 0.00655 -0.15775"/>
+            <geom class="visual" type="capsule" size="0.0175"
+                  fromto="-0.044 0.00655 -0.15775 -0.088 0.0131 -0.3155"/>
             <geom name="LH_FOOT" class="foot" type="sphere" size="0.03"
                   pos="-0.088 0.0131 -0.3155"/>
             <site name="LH_FOOT" pos="-0.088 0.0131 -0.3155" size="0.01"/>
@@ -121,6 +125,8 @@
             <joint name="RF_KFE" axis="0 1 0" range="-9.42 9.42"/>
             <geom name="RF_SHANK_link" class="collision" type="capsule" size="0.0175"
                   fromto="0 0 0 0.044 -0.00655 -0.15775"/>
+            <geom class="visual" type="capsule" size="0.0175"
+                  fromto="0.044 -0.00655 -0.15775 0.088 -0.0131 -0.3155"/>
             <geom name="RF_FOOT" class="foot" type="sphere" size="0.03"
                   pos="0.088 -0.0131 -0.3155"/>
             <site name="RF_FOOT" pos="0.088 -0.0131 -0.3155" size="0.01"/>
@@ -144,6 +150,8 @@
             <joint name="RH_KFE" axis="0 1 0" range="-9.42 9.42"/>
             <geom name="RH_SHANK_link" class="collision" type="capsule" size="0.0175"
                   fromto="0 0 0 -0.044 -0.00655 -0.15775"/>
+            <geom class="visual" type="capsule" size="0.0175"
+                  fromto="-0.044 -0.00655 -0.15775 -0.088 -0.0131 -0.3155"/>
             <geom name="RH_FOOT" class="foot" type="sphere" size="0.03"
                   pos="-0.088 -0.0131 -0.3155"/>
             <site name="RH_FOOT" pos="-0.088 -0.0131 -0.3155" size="0.01"/>

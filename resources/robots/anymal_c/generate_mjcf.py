@@ -70,6 +70,8 @@ def leg(name: str, sx: int, sy: int) -> str:
             <joint name="{name}_KFE" axis="0 1 0" range="-9.42 9.42"/>
             <geom name="{name}_SHANK_link" class="collision" type="capsule" size="0.0175"
                   fromto="{fmt(0, 0, 0, *mirror(shank_mid, sx, sy))}"/>
+            <geom class="visual" type="capsule" size="0.0175"
+                  fromto="{fmt(*mirror(shank_mid, sx, sy), *mirror(FOOT_FROM_KFE, sx, sy))}"/>
             <geom name="{name}_FOOT" class="foot" type="sphere" size="{FOOT_RADIUS}"
                   pos="{fmt(*mirror(FOOT_FROM_KFE, sx, sy))}"/>
             <site name="{name}_FOOT" pos="{fmt(*mirror(FOOT_FROM_KFE, sx, sy))}" size="0.01"/>
