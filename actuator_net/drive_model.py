@@ -109,13 +109,19 @@ def gear_friction(params: DriveParams, speed: np.ndarray) -> np.ndarray:
             + params.gear_viscous_friction * speed)
 
 
-def steady_state_torque(params: DriveParams, pos_error: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+def steady_state_torque(params: DriveParams, pos_error: np.ndarray, velocity: np.ndarray,
+                        command_age: float = 0.0) -> np.ndarray:
     """Spring torque once the drive has settled at constant position error and joint velocity.
 
     The integral torque loop removes the tracking error, so the spring carries the PD setpoint
     unless the motor torque needed (setpoint plus gear friction) leaves the speed-torque line.
+    ``command_age`` is how old the command acting in the drive is relative to the logged one: a
+    target moving along with the joint is seen ``velocity * command_age`` short. At a log sample
+    the drive still acts on the previous command (latency < log dt), so a log shows the age
+    ``log_dt``: apparent damping ``velocity_gain + position_gain * log_dt``.
     """
-    setpoint = np.clip(params.position_gain * pos_error - params.velocity_gain * velocity,
+    seen_error = pos_error - velocity * command_age
+    setpoint = np.clip(params.position_gain * seen_error - params.velocity_gain * velocity,
                        -params.peak_torque, params.peak_torque)
     friction = gear_friction(params, velocity)
     low, high = speed_torque_line(params, velocity)
@@ -123,13 +129,15 @@ def steady_state_torque(params: DriveParams, pos_error: np.ndarray, velocity: np
 
 
 def simulate_drive(params: DriveParams, load: JointLoad, q_target: np.ndarray, contact: np.ndarray,
-                   log_dt: float, rng: np.random.Generator, warmup: float = 0.5) -> DriveRecord:
+                   log_dt: float, rng: np.random.Generator, warmup: float = 0.5,
+                   initial_velocity: np.ndarray | None = None) -> DriveRecord:
     """Run the drive against ``load`` for the commands ``q_target`` (runs, samples) at ``log_dt``.
 
     ``contact`` (runs, samples) marks samples where the leg is on the ground: the joint then sees
     a spring-damper anchored where contact began. Each command is held for one log interval and
     reaches the drive after the command latency; the state is logged at each sample instant.
     The first ``warmup`` seconds hold the first command and are not logged, so runs start settled.
+    ``initial_velocity`` (runs,) starts joint and rotor in motion, e.g. to measure the drive at speed.
     """
     q_target = np.asarray(q_target, dtype=float)
     contact = np.asarray(contact, dtype=bool)
@@ -154,9 +162,9 @@ def simulate_drive(params: DriveParams, load: JointLoad, q_target: np.ndarray, c
     dt = params.control_dt
     inertia_rotor = params.reflected_inertia
     q = commands[:, 0].copy()
-    qd = np.zeros(num_runs)
+    qd = np.zeros(num_runs) if initial_velocity is None else np.asarray(initial_velocity, dtype=float).copy()
     theta = q.copy()
-    theta_d = np.zeros(num_runs)
+    theta_d = qd.copy()
     integral = np.zeros(num_runs)
     anchor = q.copy()
     was_in_contact = np.zeros(num_runs, dtype=bool)

@@ -185,7 +185,7 @@ def main(argv: list[str] | None = None) -> None:
 
     val_logs = [log for log in logs if log.name in set(result.val_runs)]
     metrics, traces = evaluate_logs(result.model, result.spec, val_logs)
-    training = {"command": "python -m actuator_net.train " + " ".join(sys.argv[1:] if argv is None else argv),
+    training = {"command": " ".join(["python -m actuator_net.train", *(sys.argv[1:] if argv is None else argv)]),
                 "config": asdict(config), "data": data_info, "train_runs": result.train_runs,
                 "validation_runs": result.val_runs, "validation_metrics": metrics["all"],
                 "torch_version": torch.__version__}
