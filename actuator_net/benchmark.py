@@ -40,7 +40,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--joints", type=int, default=12)
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--repeats", type=int, default=200)
+    parser.add_argument("--threads", type=int, help="torch CPU threads (default: torch's choice)")
     args = parser.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
     print(f"compute() for {args.envs} x {args.joints} joints on {args.device} (torch threads {torch.get_num_threads()})")
     print(f"{'actuator':<8} {'median ms':>10} {'p10 ms':>8} {'p90 ms':>8}")
     for name in ("pd", "net"):

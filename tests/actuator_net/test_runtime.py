@@ -76,6 +76,8 @@ def test_reset_forgets_only_the_given_worlds(tmp_path, architecture):
     torch.testing.assert_close(after_reset[[1, 3]], from_zero[[1, 3]])
     torch.testing.assert_close(after_reset[[0, 2]], continued[[0, 2]])
     assert not torch.allclose(continued[[1, 3]], from_zero[[1, 3]])
+    kept.reset(torch.tensor([False, True, False, True]))  # a boolean mask works like the indices
+    torch.testing.assert_close(kept.compute(*probe)[[1, 3]], from_zero[[1, 3]])
 
 
 def test_output_shape_dtype_and_no_grad():
