@@ -33,6 +33,8 @@ class NetActuator(Actuator):
             raise ActuatorNetFileError(f"actuator net {weights} was trained at dt {self.spec.sample_dt_s} s but "
                                        f"the simulation steps at {sim_dt} s; retrain it at the simulation rate")
         self.model = model.to(self.device)
+        # "cuda" names no index; tensors report "cuda:0". Compare inputs with the resolved device.
+        self._tensor_device = torch.empty(0, device=self.device).device
         shape = (num_envs, num_joints)
         if self.spec.architecture == "mlp":
             weights_by_lag = torch.as_tensor(history_weights(self.spec.history_offsets_s, sim_dt), dtype=torch.float32)
@@ -50,8 +52,8 @@ class NetActuator(Actuator):
     def _check(self, name: str, value: torch.Tensor) -> None:
         if value.shape != (self.num_envs, self.num_joints):
             raise ValueError(f"{name} must have shape ({self.num_envs}, {self.num_joints}), got {tuple(value.shape)}")
-        if value.device != self.device:
-            raise ValueError(f"{name} is on {value.device} but the actuator net runs on {self.device}")
+        if value.device != self._tensor_device:
+            raise ValueError(f"{name} is on {value.device} but the actuator net runs on {self._tensor_device}")
 
     def compute(self, q_target: torch.Tensor, q: torch.Tensor, qd: torch.Tensor) -> torch.Tensor:
         for name, value in (("q_target", q_target), ("q", q), ("qd", qd)):

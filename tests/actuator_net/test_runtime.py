@@ -88,10 +88,12 @@ def test_output_shape_dtype_and_no_grad():
     torque.clamp_(-80, 80)  # a normal tensor: the env may modify it in place
 
 
-def test_wrong_input_shape_is_named():
+def test_wrong_input_shape_or_device_is_named():
     actuator = NetActuator(4, 12, "cpu")
     with pytest.raises(ValueError, match=r"qd must have shape \(4, 12\)"):
         actuator.compute(torch.zeros(4, 12), torch.zeros(4, 12), torch.zeros(4, 11))
+    with pytest.raises(ValueError, match="q is on meta but the actuator net runs on cpu"):
+        actuator.compute(torch.zeros(4, 12), torch.zeros(4, 12, device="meta"), torch.zeros(4, 12))
 
 
 def test_missing_files(tmp_path):
