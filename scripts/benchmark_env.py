@@ -64,8 +64,6 @@ def main(argv=None) -> int:
     for n in args.num_envs:
         for actuator in args.actuators:
             env_cfg, _ = task_registry.make_cfgs(args.task, {"env": {"num_envs": n}, "control": {"actuator": actuator}})
-            if actuator != "pd":
-                env_cfg.control.actuator_params = {}
             t0 = time.perf_counter()
             env = task_registry.make_env(args.task, env_cfg, device)
             build_s = time.perf_counter() - t0

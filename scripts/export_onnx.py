@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from legged_catch.registry import task_registry
-from legged_catch.training.cli import add_checkpoint_args
+from legged_catch.training.cli import add_checkpoint_args, default_device
 from legged_catch.training.export import export_policy
 from legged_catch.training.runner import make_runner
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
@@ -30,13 +30,15 @@ def main(argv=None) -> int:
     p.add_argument("--log_root", default=str(LOG_ROOT))
     p.add_argument("--out", default=None, help="output folder (default: <run>/exported)")
     p.add_argument("--name", default="policy")
+    p.add_argument("--device", default=None, help="device of the env that provides check observations")
     args = p.parse_args(argv)
+    device = args.device or default_device()
     run = find_run(args.task, args.load_run, root=Path(args.log_root))
     ckpt = find_checkpoint(run, args.checkpoint)
     env_cfg, runner_cfg = task_registry.make_cfgs(args.task, {"env": {"num_envs": 4}})
-    env = task_registry.make_env(args.task, env_cfg, "cpu")
-    runner = make_runner(env, runner_cfg, None, "cpu")
-    runner.load(str(ckpt), map_location="cpu")
+    env = task_registry.make_env(args.task, env_cfg, device)
+    runner = make_runner(env, runner_cfg, None, device)
+    runner.load(str(ckpt), map_location=device)
     out = Path(args.out) if args.out else run / "exported"
     onnx_path, diff = export_policy(runner, env, args.task, out, args.name)
     print(f"exported {ckpt} -> {onnx_path} (+ {args.name}.json)")

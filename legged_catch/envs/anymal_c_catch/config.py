@@ -22,6 +22,10 @@ class AnymalCCatchCfg(LeggedRobotCfg):
             "LF_KFE": -0.8, "RF_KFE": -0.8, "LH_KFE": 0.8, "RH_KFE": 0.8,
         }
 
+    class control(LeggedRobotCfg.control):
+        actuator = "net"          # the shipped actuator net (resources/actuator_nets/); "pd" for kp 80, kd 2
+        actuator_params = {}      # each model's defaults
+
     class targets(ConfigNode):
         """Target net positions: around the current net position, in base-frame axes."""
         range_x = 0.30
