@@ -67,7 +67,9 @@ class NetActuator(Actuator):
                 inputs = torch.einsum("os,sejc->ejco", self._slot_weights[self._newest], self._history)
                 return self.model(inputs.reshape(self.num_envs, self.num_joints, -1))
             inputs = torch.stack((q_target - q, qd), dim=-1).to(torch.float32).reshape(1, -1, 2)
-            torque, self._state = self.model(inputs, self._state)
+            torque, new_state = self.model(inputs, self._state)
+            for buffer, value in zip(self._state, new_state):
+                buffer.copy_(value)  # keep the pre-allocated buffers (also under inference_mode)
             return torque.reshape(self.num_envs, self.num_joints)
 
     def reset(self, env_ids: torch.Tensor) -> None:

@@ -39,15 +39,20 @@ def _copy_weights(tmp_path, source=DEFAULT_WEIGHTS, name="net.pt"):
     return weights
 
 
+def _weights_for(architecture, tmp_path):
+    """The shipped MLP, or a small untrained LSTM saved in ``tmp_path`` (runtime tests need no accuracy)."""
+    if architecture == "mlp":
+        return DEFAULT_WEIGHTS
+    spec = NetSpec(architecture="lstm", hidden_sizes=(8, 8), history_offsets_s=(0.0,), input_scale=(0.2, 2.0))
+    torch.manual_seed(0)
+    weights = tmp_path / "lstm.pt"
+    save_net(spec.build_model(), spec, weights)
+    return weights
+
+
 @pytest.mark.parametrize("architecture", ["mlp", "lstm"])
 def test_batched_runtime_matches_offline_prediction(tmp_path, small_logs, architecture):
-    if architecture == "mlp":
-        weights = DEFAULT_WEIGHTS
-    else:
-        spec = NetSpec(architecture="lstm", hidden_sizes=(8, 8), history_offsets_s=(0.0,), input_scale=(0.2, 2.0))
-        torch.manual_seed(0)
-        weights = tmp_path / "lstm.pt"
-        save_net(spec.build_model(), spec, weights)
+    weights = _weights_for(architecture, tmp_path)
     logs = [_first_samples(log) for log in small_logs[:6]]
     actuator = make_actuator("net", num_envs=3, num_joints=2, device="cpu", weights=weights)
     torques = _run(actuator, *_as_tensors(logs, num_joints=2)).reshape(-1, 6).numpy()
@@ -59,11 +64,7 @@ def test_batched_runtime_matches_offline_prediction(tmp_path, small_logs, archit
 
 @pytest.mark.parametrize("architecture", ["mlp", "lstm"])
 def test_reset_forgets_only_the_given_worlds(tmp_path, architecture):
-    weights = DEFAULT_WEIGHTS
-    if architecture == "lstm":
-        spec = NetSpec(architecture="lstm", hidden_sizes=(8, 8), history_offsets_s=(0.0,))
-        weights = tmp_path / "lstm.pt"
-        save_net(spec.build_model(), spec, weights)
+    weights = _weights_for(architecture, tmp_path)
     generator = torch.Generator().manual_seed(0)
     history = [torch.randn(3, 4, 12, generator=generator) * 0.3 for _ in range(5)]
     kept, reset, fresh = (NetActuator(4, 12, "cpu", weights=weights) for _ in range(3))
@@ -78,6 +79,17 @@ def test_reset_forgets_only_the_given_worlds(tmp_path, architecture):
     assert not torch.allclose(continued[[1, 3]], from_zero[[1, 3]])
     kept.reset(torch.tensor([False, True, False, True]))  # a boolean mask works like the indices
     torch.testing.assert_close(kept.compute(*probe)[[1, 3]], from_zero[[1, 3]])
+
+
+@pytest.mark.parametrize("architecture", ["mlp", "lstm"])
+def test_env_may_step_under_inference_mode_and_reset_outside(tmp_path, architecture):
+    weights = _weights_for(architecture, tmp_path)
+    actuator = NetActuator(4, 3, "cpu", weights=weights)
+    zeros = torch.zeros(4, 3)
+    with torch.inference_mode():
+        actuator.compute(zeros + 0.1, zeros, zeros)
+    actuator.reset(torch.tensor([1]))
+    assert actuator.compute(zeros, zeros, zeros).shape == (4, 3)
 
 
 def test_output_shape_dtype_and_no_grad():
