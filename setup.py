@@ -7,6 +7,7 @@ ONBOARD = [
     "numpy>=1.26",
     "opencv-python-headless>=4.9",
     "scikit-learn>=1.4",
+    "scipy>=1.11",
     "onnxruntime>=1.18",
 ]
 SIM = [
