@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import subprocess
 import sys
@@ -15,28 +14,12 @@ import torch
 
 from legged_catch import ROOT_DIR
 
-SCRIPTS = ROOT_DIR / "scripts"
-
-
-def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(f"scripts_{name}", SCRIPTS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+from tests.scripts.conftest import SCRIPTS, load_script
 
 
 @pytest.fixture(scope="module")
 def play():
     return load_script("play")
-
-
-@pytest.fixture(scope="module")
-def trained_root(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("logs")
-    assert load_script("train").main(["--num_envs", "8", "--max_iterations", "2", "--device", "cpu",
-                                      "--log_root", str(root)]) == 0
-    return root
 
 
 def test_play_writes_plot_video_and_table(play, trained_root, tmp_path):

@@ -1,0 +1,53 @@
+"""train.py writes checkpoints and resumes from them; export_onnx.py matches torch."""
+
+from __future__ import annotations
+
+import json
+
+import onnx
+import torch
+
+from tests.scripts.conftest import load_script
+
+
+def _run_dirs(root):
+    return sorted((root / "anymal_c_catch").glob("*"))
+
+
+def test_training_writes_configs_checkpoints_and_events(trained_root):
+    run = next(d for d in _run_dirs(trained_root) if d.name.endswith("_first"))
+    assert (run / "model_1.pt").is_file()
+    assert json.loads((run / "env_cfg.json").read_text())["env"]["num_envs"] == 8
+    assert json.loads((run / "runner_cfg.json").read_text())["algorithm"]["class_name"] == "PPO"
+    assert list(run.glob("events.out.tfevents*"))
+
+
+def test_resume_continues_iterations_and_optimizer_state(trained_root):
+    first = next(d for d in _run_dirs(trained_root) if d.name.endswith("_first"))
+    saved = torch.load(first / "model_1.pt", weights_only=False)
+    assert load_script("train").main(["--num_envs", "8", "--max_iterations", "2", "--device", "cpu",
+                                      "--log_root", str(trained_root), "--resume", "--load_run", first.name,
+                                      "--run_name", "resumed"]) == 0
+    resumed = next(d for d in _run_dirs(trained_root) if d.name.endswith("_resumed"))
+    assert sorted(p.name for p in resumed.glob("model_*.pt")) == ["model_3.pt"]
+    after = torch.load(resumed / "model_3.pt", weights_only=False)
+    assert after["iter"] == 3
+    # Adam's step count carries on from the loaded state: 2 iterations x 5 epochs x 4 minibatches more.
+    step = lambda ckpt: next(iter(ckpt["optimizer_state_dict"]["state"].values()))["step"]
+    assert float(step(after)) == float(step(saved)) + 2 * 5 * 4
+
+
+def test_export_matches_torch_and_embeds_metadata(trained_root, tmp_path, capsys):
+    first = next(d for d in _run_dirs(trained_root) if d.name.endswith("_first"))
+    assert load_script("export_onnx").main(["--log_root", str(trained_root), "--load_run", first.name,
+                                            "--device", "cpu", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    diff = float(out.split("max abs difference onnxruntime vs torch:")[1].split()[0])
+    assert diff < 1e-5
+    meta = json.loads((tmp_path / "policy.json").read_text())
+    model = onnx.load(str(tmp_path / "policy.onnx"))
+    embedded = {p.key: p.value for p in model.metadata_props}
+    assert json.loads(embedded["legged_catch"]) == meta
+    assert sum(t["size"] for t in meta["observation"]) == 48
+    assert meta["joint_names"][:3] == ["LF_HAA", "LF_HFE", "LF_KFE"] and meta["action_scale"] == 0.5
+    assert meta["control_dt"] == 0.02 and meta["net_offset_b"] == [0.0, 0.0, 0.5]
