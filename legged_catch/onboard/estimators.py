@@ -1,0 +1,45 @@
+"""Impact estimators the command line can pick: the event frontend, or none (stand still)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class NoEstimate:
+    impact_point_base: None = None
+    time_to_impact_s: None = None
+
+
+class NullEstimator:
+    """Never sees a ball: the policy keeps the net at its nominal position (stance tests, no camera)."""
+
+    def push_events(self, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, p: np.ndarray) -> None:
+        pass
+
+    def push_imu(self, t_us: int, gyro: np.ndarray, acc: np.ndarray) -> None:
+        pass
+
+    def push_pose(self, t_us: int, T_world_camera: np.ndarray, T_world_base: np.ndarray) -> None:
+        pass
+
+    def update(self, t_us: int) -> NoEstimate:
+        return NoEstimate()
+
+
+class EstimatorUnavailable(RuntimeError):
+    """The requested estimator cannot be built on this install."""
+
+
+def make_frontend(ball_diameter_m: float = 0.10):
+    """The event frontend with the paper's DVXplorer calibration and ball size."""
+    try:
+        from legged_catch.perception import CameraModel, Frontend, FrontendConfig
+    except ImportError as err:
+        raise EstimatorUnavailable(f"the event frontend (legged_catch.perception.Frontend) is not available: {err}") from None
+    return Frontend(FrontendConfig(camera=CameraModel.dvxplorer_reference(), ball_diameter=ball_diameter_m))
+
+
+ESTIMATORS = {"frontend": make_frontend, "none": NullEstimator}

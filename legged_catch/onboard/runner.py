@@ -1,0 +1,264 @@
+"""The onboard control core: messages in, joint targets out, driven by the robot's clock.
+
+Incoming datagrams feed the impact estimator (events, IMU, odometry) and the policy (robot
+state). The estimator is updated on its own grid (100 Hz by default) whenever odometry or a state
+passes the next grid time; the policy answers a robot state once per ``control_dt``. All timing
+comes from the messages' robot time, so the same core runs against the real robot and, in
+lock-step, against a slower-than-real-time simulator. Anything wrong with an input is dropped and
+logged; anything that would make the command unsafe yields the nominal stance instead.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import numpy as np
+
+from legged_catch.onboard.frames import pose_matrix, projected_gravity
+from legged_catch.onboard.health import LOG, DropLog, TimingStats
+from legged_catch.onboard.messages import (
+    EventBatch,
+    ImuSample,
+    JointTargets,
+    MessageError,
+    Pose,
+    RobotState,
+    TargetFlags,
+    decode,
+)
+from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector
+from legged_catch.onboard.observation import ObservationBuilder, ObservationError
+from legged_catch.onboard.policy_metadata import PolicyMetadata, PolicyMetadataError
+from legged_catch.onboard.safety import SafetyClamp
+
+
+class ImpactEstimate(Protocol):
+    impact_point_base: np.ndarray | None
+    time_to_impact_s: float | None
+
+
+class ImpactEstimator(Protocol):
+    """What the runner needs from the event frontend (legged_catch.perception.Frontend)."""
+
+    def push_events(self, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, p: np.ndarray) -> None: ...
+
+    def push_imu(self, t_us: int, gyro: np.ndarray, acc: np.ndarray) -> None: ...
+
+    def push_pose(self, t_us: int, T_world_camera: np.ndarray, T_world_base: np.ndarray) -> None: ...
+
+    def update(self, t_us: int) -> ImpactEstimate: ...
+
+
+class Policy(Protocol):
+    metadata: PolicyMetadata
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class RunnerConfig:
+    frontend_period_s: float = 0.01  # the paper's frontend runs at 100 Hz
+    pose_timeout_s: float = 0.05  # robot time: odometry older than this at a policy step -> stance
+    camera_width: int = 640  # DVXplorer
+    camera_height: int = 480
+    target: NetTargetConfig = field(default_factory=NetTargetConfig)
+
+
+_US = 1_000_000
+_TICK_TOLERANCE = 0.1  # a state this fraction of a period early still gets its policy step
+
+
+def _observation_terms(state: RobotState, impact_point_b: np.ndarray, previous_action: np.ndarray) -> dict[str, Any]:
+    """Every observation term the runner can provide, by the names the metadata uses."""
+    return {
+        "impact_point_b": impact_point_b,
+        "projected_gravity": projected_gravity(state.quat_world_base),
+        "base_lin_vel": state.base_lin_vel_b,
+        "base_ang_vel": state.base_ang_vel_b,
+        "dof_pos": state.joint_pos,
+        "dof_vel": state.joint_vel,
+        "actions": previous_action,
+    }
+
+
+PROVIDED_TERMS = ("impact_point_b", "projected_gravity", "base_lin_vel", "base_ang_vel", "dof_pos", "dof_vel", "actions")
+
+
+class OnboardRunner:
+    def __init__(self, policy: Policy, estimator: ImpactEstimator, config: RunnerConfig = RunnerConfig(),
+                 clock: Callable[[], float] = time.perf_counter):
+        meta = policy.metadata
+        unknown = [t.name for t in meta.observation if t.name not in PROVIDED_TERMS]
+        if unknown:
+            raise PolicyMetadataError(f"policy asks for observation terms the runner cannot provide: {unknown}; "
+                                      f"known: {list(PROVIDED_TERMS)}")
+        self.policy, self.estimator, self.config, self.clock = policy, estimator, config, clock
+        self.metadata = meta
+        self.builder = ObservationBuilder(meta)
+        self.safety = SafetyClamp(meta)
+        self.target = NetTargetSelector(np.asarray(meta.net_offset_b), config.target)
+        self.drops = DropLog()
+        self.holds: Counter[str] = Counter()
+        self.received: Counter[str] = Counter()
+        self.timing = {name: TimingStats() for name in ("policy_step", "frontend_update", "handle")}
+        self.previous_action = np.zeros(meta.num_joints)
+        self._last_t: dict[type, int] = {}
+        self._last_event_t_us: int | None = None
+        self._transform_world_base: np.ndarray | None = None
+        self._pose_t_us: int | None = None
+        self._next_frontend_t_us: int | None = None
+        self._last_answer_t_us: int | None = None
+        self._control_period_us = int(round(meta.control_dt * _US))
+        self._frontend_period_us = int(round(config.frontend_period_s * _US))
+        self.last_state_t_us: int | None = None
+
+    # ---- input ------------------------------------------------------------------------------
+    def handle(self, datagram: bytes) -> JointTargets | None:
+        """Process one datagram; returns the joint targets to send, if this was a policy step."""
+        started = self.clock()
+        try:
+            try:
+                _, message = decode(datagram)
+            except MessageError as err:
+                self.drops.drop("malformed", str(err))
+                return None
+            kind = type(message).__name__
+            previous_t_us = self._previous_t_us(message)
+            if previous_t_us is not None and not self._in_order(message, previous_t_us):
+                self.drops.drop("out_of_order", f"{kind} at t={message.t_us} us is not after t={previous_t_us} us")
+                return None
+            self._last_t[type(message)] = message.t_us
+            self.received[kind] += 1
+            return self._dispatch(message)
+        finally:
+            self.timing["handle"].record(self.clock() - started)
+
+    def _previous_t_us(self, message) -> int | None:
+        """The time a message must follow: the last event for events, the last of its type otherwise."""
+        if isinstance(message, EventBatch):
+            return self._last_event_t_us
+        return self._last_t.get(type(message))
+
+    @staticmethod
+    def _in_order(message, previous_t_us: int) -> bool:
+        # Events may start at the previous batch's last event time; other streams strictly increase.
+        return message.t_us >= previous_t_us if isinstance(message, EventBatch) else message.t_us > previous_t_us
+
+    def _dispatch(self, message) -> JointTargets | None:
+        if isinstance(message, EventBatch):
+            self._push_events(message)
+        elif isinstance(message, ImuSample):
+            self._call_estimator("push_imu", message.t_us, message.gyro, message.acc)
+        elif isinstance(message, Pose):
+            self._push_pose(message)
+        elif isinstance(message, RobotState):
+            return self._on_state(message)
+        else:
+            self.drops.drop("unexpected", f"{type(message).__name__} is not for the runner")
+        return None
+
+    def _push_events(self, batch: EventBatch) -> None:
+        if len(batch.x) == 0:
+            return
+        if np.any(np.diff(batch.t_event_us) < 0):
+            self.drops.drop("malformed", "event times inside a batch are not sorted")
+            return
+        if batch.x.max() >= self.config.camera_width or batch.y.max() >= self.config.camera_height:
+            self.drops.drop("malformed", f"event pixel outside the {self.config.camera_width}x"
+                                         f"{self.config.camera_height} sensor")
+            return
+        self._last_event_t_us = int(batch.t_event_us[-1])
+        self._call_estimator("push_events", batch.x, batch.y, batch.t_event_us, batch.p)
+
+    def _push_pose(self, pose: Pose) -> None:
+        try:
+            transform_world_base = pose_matrix(pose.pos_world_base, pose.quat_world_base)
+            transform_world_camera = pose_matrix(pose.pos_world_camera, pose.quat_world_camera)
+        except ValueError as err:
+            self.drops.drop("malformed", f"POSE: {err}")
+            return
+        self._transform_world_base, self._pose_t_us = transform_world_base, pose.t_us
+        self._call_estimator("push_pose", pose.t_us, transform_world_camera, transform_world_base)
+        self._run_frontend_until(pose.t_us)
+
+    def _call_estimator(self, method: str, *args) -> None:
+        try:
+            getattr(self.estimator, method)(*args)
+        except ValueError as err:  # the frontend's input checks
+            self.drops.drop("frontend_rejected", f"{method}: {err}")
+
+    # ---- frontend grid --------------------------------------------------------------------------
+    def _run_frontend_until(self, t_us: int) -> None:
+        if self._next_frontend_t_us is None or t_us - self._next_frontend_t_us > 10 * self._frontend_period_us:
+            self._next_frontend_t_us = t_us  # first update, or resynchronise after a long gap
+        while self._next_frontend_t_us <= t_us:
+            self._frontend_update(self._next_frontend_t_us)
+            self._next_frontend_t_us += self._frontend_period_us
+
+    def _frontend_update(self, t_us: int) -> None:
+        started = self.clock()
+        try:
+            estimate = self.estimator.update(t_us)
+        except Exception as err:  # a perception failure must not stop the control loop
+            self.drops.drop("frontend_error", f"update({t_us}): {type(err).__name__}: {err}")
+            estimate = None
+        finally:
+            self.timing["frontend_update"].record(self.clock() - started)
+        if estimate is not None and self._transform_world_base is not None:
+            self.target.observe(t_us, estimate.impact_point_base, estimate.time_to_impact_s,
+                                self._transform_world_base)
+
+    # ---- policy -------------------------------------------------------------------------------
+    def _on_state(self, state: RobotState) -> JointTargets | None:
+        self.last_state_t_us = state.t_us
+        self._run_frontend_until(state.t_us)
+        due = (self._last_answer_t_us is None
+               or state.t_us - self._last_answer_t_us >= (1 - _TICK_TOLERANCE) * self._control_period_us)
+        if not due:
+            return None
+        self._last_answer_t_us = state.t_us
+        started = self.clock()
+        try:
+            return self._policy_step(state)
+        finally:
+            self.timing["policy_step"].record(self.clock() - started)
+
+    def _policy_step(self, state: RobotState) -> JointTargets:
+        pose_age_us = None if self._pose_t_us is None else state.t_us - self._pose_t_us
+        if pose_age_us is None or pose_age_us > self.config.pose_timeout_s * _US:
+            return self.hold_stance(state.t_us, "pose_stale")
+        net_target_b = self.target.target_b(state.t_us, self._transform_world_base)
+        try:
+            obs = self.builder.build(_observation_terms(state, net_target_b, self.previous_action))
+        except (ObservationError, ValueError) as err:
+            self.drops.drop("bad_state", str(err))
+            return self.hold_stance(state.t_us, "bad_state")
+        action = self.policy(obs)
+        targets = self.safety.targets(action)
+        if targets is None:
+            self.drops.drop("bad_action", f"policy output is not {self.metadata.num_joints} finite values")
+            return self.hold_stance(state.t_us, "bad_action")
+        self.previous_action = np.clip(action, -self.metadata.clip_actions, self.metadata.clip_actions)
+        flags = TargetFlags.TARGET_LATCHED if self.target.latched else TargetFlags.NONE
+        return JointTargets(state.t_us, targets, net_target_b, flags)
+
+    def hold_stance(self, t_us: int, reason: str) -> JointTargets:
+        """The nominal stance, for a stale or bad input (also what the wall-clock watchdog sends)."""
+        if self.holds[reason] == 0:
+            LOG.warning("holding the nominal stance: %s", reason)
+        self.holds[reason] += 1
+        self.previous_action = np.zeros(self.metadata.num_joints)
+        return JointTargets(t_us, self.safety.nominal.copy(), np.asarray(self.metadata.net_offset_b),
+                            TargetFlags.HOLDING_STANCE)
+
+    def stats(self) -> dict[str, Any]:
+        return {
+            "received": dict(self.received),
+            "dropped": dict(self.drops.counts),
+            "held_stance": dict(self.holds),
+            "latches": self.target.latch_count,
+            "timing": {name: stats.summary() for name, stats in self.timing.items()},
+        }

@@ -1,0 +1,175 @@
+"""The control core: rates, target latching, drops and the stance on bad or stale input."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from legged_catch.onboard.linear_policy import write_linear_policy
+from legged_catch.onboard.messages import (
+    EventBatch,
+    JointTargets,
+    Pose,
+    RobotState,
+    TargetFlags,
+    encode,
+)
+from legged_catch.onboard.policy import OnnxPolicy
+from legged_catch.onboard.runner import OnboardRunner
+
+IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+@dataclass
+class Estimate:
+    impact_point_base: np.ndarray | None
+    time_to_impact_s: float | None
+
+
+class ScriptedEstimator:
+    """Sees a ball from ``ball_from_us`` on: impact point (0, 0.3, 0.6) in the base, 0.4 s away."""
+
+    def __init__(self, ball_from_us: int | None = None):
+        self.ball_from_us = ball_from_us
+        self.updates: list[int] = []
+        self.events = 0
+
+    def push_events(self, x, y, t_us, p):
+        self.events += len(x)
+
+    def push_imu(self, t_us, gyro, acc):
+        pass
+
+    def push_pose(self, t_us, T_world_camera, T_world_base):
+        pass
+
+    def update(self, t_us):
+        self.updates.append(t_us)
+        if self.ball_from_us is not None and t_us >= self.ball_from_us:
+            return Estimate(np.array([0.0, 0.3, 0.6]), 0.4)
+        return Estimate(None, None)
+
+
+def state(t_us: int, metadata, **overrides) -> bytes:
+    fields = dict(quat_world_base=IDENTITY, base_lin_vel_b=np.zeros(3), base_ang_vel_b=np.zeros(3),
+                  joint_pos=np.asarray(metadata.default_joint_pos), joint_vel=np.zeros(12))
+    fields.update(overrides)
+    return encode(RobotState(t_us, **fields), 0)
+
+
+def pose(t_us: int, base_pos=(0.0, 0.0, 0.6)) -> bytes:
+    return encode(Pose(t_us, np.asarray(base_pos), IDENTITY, np.array([0.3, 0, 0.7]), IDENTITY), 0)
+
+
+def run_steps(runner, metadata, t_end_us: int, step_us: int = 5000, t_start_us: int = 0) -> list[JointTargets]:
+    """Feed a pose and a state every ``step_us``, like the robot's 200 Hz state stream."""
+    answers = []
+    for t in range(t_start_us, t_end_us, step_us):
+        runner.handle(pose(t))
+        answer = runner.handle(state(t, metadata))
+        if answer is not None:
+            answers.append(answer)
+    return answers
+
+
+@pytest.fixture
+def runner(policy_path):
+    return OnboardRunner(OnnxPolicy(policy_path), ScriptedEstimator(ball_from_us=200_000))
+
+
+def test_policy_at_50_hz_and_frontend_at_100_hz(runner, metadata):
+    answers = run_steps(runner, metadata, 400_000)
+    assert [a.t_us for a in answers] == list(range(0, 400_000, 20_000))
+    assert runner.estimator.updates == list(range(0, 400_000, 10_000))
+
+
+def test_target_is_nominal_before_the_throw_then_latched(runner, metadata):
+    answers = run_steps(runner, metadata, 400_000)
+    before = [a for a in answers if a.t_us < 200_000]
+    assert all(np.allclose(a.net_target_b, metadata.net_offset_b) and a.flags == TargetFlags.NONE for a in before)
+    # Estimates from 200 ms on: latched at the third one (220 ms), the first answer after is 220 ms.
+    latched = [a for a in answers if a.flags & TargetFlags.TARGET_LATCHED]
+    assert latched[0].t_us == 220_000 and runner.target.latch_t_us == 220_000
+    np.testing.assert_allclose(latched[0].net_target_b, [0.0, 0.3, 0.6])
+    assert all(np.all(np.isfinite(a.joint_pos_target)) for a in answers)
+
+
+def test_latched_target_stays_put_in_the_world_while_the_base_moves(runner, metadata):
+    run_steps(runner, metadata, 240_000)
+    runner.handle(pose(240_000, base_pos=(0.0, 0.1, 0.6)))  # the base stepped 10 cm left
+    answer = runner.handle(state(240_000, metadata))
+    np.testing.assert_allclose(answer.net_target_b, [0.0, 0.2, 0.6])
+
+
+def test_target_released_after_the_predicted_impact(runner, metadata):
+    answers = run_steps(runner, metadata, 2_000_000)
+    # Latched at 220 ms with impact 0.4 s later and a 1 s hold: released at 1.62 s, relatched at 1.64 s.
+    released = [a.t_us for a in answers if 1_600_000 <= a.t_us < 1_700_000 and not a.flags & TargetFlags.TARGET_LATCHED]
+    assert released == [1_620_000] and runner.target.latch_count == 2
+
+
+def test_malformed_and_out_of_order_messages_are_dropped_and_logged(runner, metadata, caplog):
+    run_steps(runner, metadata, 100_000)
+    with caplog.at_level(logging.WARNING, logger="legged_catch.onboard"):
+        assert runner.handle(b"garbage") is None
+        assert runner.handle(state(50_000, metadata)) is None  # older than the last state
+        assert runner.handle(pose(10_000)) is None
+    assert runner.drops.counts == {"malformed": 1, "out_of_order": 2}
+    assert "dropped (out_of_order" in caplog.text and "RobotState at t=50000 us is not after" in caplog.text
+    later = run_steps(runner, metadata, 200_000, t_start_us=100_000)
+    assert later and all(np.all(np.isfinite(a.joint_pos_target)) for a in later)
+
+
+def test_events_outside_the_sensor_or_unsorted_are_dropped(runner, metadata):
+    ok = EventBatch(1000, np.array([10], np.uint16), np.array([10], np.uint16), np.array([1000]), np.array([1], np.uint8))
+    off_sensor = EventBatch(2000, np.array([700], np.uint16), np.array([10], np.uint16), np.array([2000]), np.array([1], np.uint8))
+    unsorted = EventBatch(3000, np.array([1, 2], np.uint16), np.array([1, 2], np.uint16), np.array([3500, 3000]),
+                          np.array([1, 1], np.uint8))
+    for batch in (ok, off_sensor, unsorted):
+        runner.handle(encode(batch, 0))
+    assert runner.estimator.events == 1 and runner.drops.counts == {"malformed": 2}
+
+
+def test_stale_pose_holds_the_stance(runner, metadata):
+    run_steps(runner, metadata, 100_000)
+    answer = None
+    for t in range(100_000, 200_000, 20_000):  # states keep coming, odometry stopped at 95 ms
+        answer = runner.handle(state(t, metadata)) or answer
+    assert answer.flags == TargetFlags.HOLDING_STANCE
+    np.testing.assert_allclose(answer.joint_pos_target, metadata.default_joint_pos)
+    assert runner.holds["pose_stale"] > 0
+
+
+def test_bad_quaternion_holds_the_stance(runner, metadata):
+    runner.handle(pose(0))
+    answer = runner.handle(state(0, metadata, quat_world_base=np.array([2.0, 0, 0, 0])))
+    assert answer.flags == TargetFlags.HOLDING_STANCE and runner.drops.counts["bad_state"] == 1
+
+
+def test_nan_policy_output_never_reaches_the_robot(tmp_path, metadata):
+    weight = np.zeros((metadata.obs_size, metadata.num_joints))
+    weight[0, 0] = np.nan
+    runner = OnboardRunner(OnnxPolicy(write_linear_policy(tmp_path / "nan.onnx", metadata, weight=weight)),
+                           ScriptedEstimator())
+    answers = run_steps(runner, metadata, 100_000)
+    assert answers and all(a.flags == TargetFlags.HOLDING_STANCE for a in answers)
+    assert all(np.allclose(a.joint_pos_target, metadata.default_joint_pos) for a in answers)
+    assert runner.drops.counts["bad_action"] == len(answers)
+
+
+def test_targets_are_clamped_to_the_joint_limits(tmp_path, metadata):
+    runner = OnboardRunner(OnnxPolicy(write_linear_policy(tmp_path / "big.onnx", metadata, bias=np.full(12, 50.0))),
+                           ScriptedEstimator())
+    (answer, *_) = run_steps(runner, metadata, 20_000)
+    np.testing.assert_allclose(answer.joint_pos_target, metadata.joint_pos_upper)
+
+
+def test_previous_action_feeds_back_into_the_observation(tmp_path, metadata):
+    bias = np.linspace(-0.2, 0.2, 12)
+    policy = OnnxPolicy(write_linear_policy(tmp_path / "bias.onnx", metadata, bias=bias))
+    runner = OnboardRunner(policy, ScriptedEstimator())
+    run_steps(runner, metadata, 20_000)
+    np.testing.assert_allclose(runner.previous_action, bias, rtol=1e-6)
