@@ -14,6 +14,23 @@ from legged_catch.onboard.messages import ImuSample, Pose, RobotState
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 
 
+# MuJoCo cameras look along -z with y up; the event camera frame is OpenCV's (x right, y down, z forward).
+_MUJOCO_TO_OPENCV_CAMERA = np.diag([1.0, -1.0, -1.0])
+
+
+def camera_mount(model: mujoco.MjModel, camera_name: str = "event_camera") -> np.ndarray:
+    """T_base_camera (OpenCV axes) of an MJCF camera fixed to the floating base."""
+    camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera_name)
+    if camera < 0:
+        raise ValueError(f"the robot MJCF has no camera named {camera_name!r}")
+    rotation = np.empty(9)
+    mujoco.mju_quat2Mat(rotation, model.cam_quat[camera])
+    transform = np.eye(4)
+    transform[:3, :3] = rotation.reshape(3, 3) @ _MUJOCO_TO_OPENCV_CAMERA
+    transform[:3, 3] = model.cam_pos[camera]
+    return transform
+
+
 def _quat_of_matrix(rotation: np.ndarray) -> np.ndarray:
     quat = np.empty(4)
     mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation).reshape(-1))
@@ -28,17 +45,18 @@ class MujocoRobot:
     """
 
     def __init__(self, mjcf_path: str | Path, joint_names: tuple[str, ...], actuator: Actuator,
-                 T_base_camera: np.ndarray, spawn_height: float = 0.6):
+                 camera_name: str = "event_camera", spawn_height: float = 0.6):
         mjcf_path = Path(mjcf_path)
         if not mjcf_path.is_file():
             raise FileNotFoundError(f"robot MJCF not found: {mjcf_path}")
         self.model = mujoco.MjModel.from_xml_path(str(mjcf_path))
         self.data = mujoco.MjData(self.model)
-        self.actuator, self.T_base_camera, self.spawn_height = actuator, np.asarray(T_base_camera), spawn_height
+        self.actuator, self.spawn_height = actuator, spawn_height
         free = [j for j in range(self.model.njnt) if self.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
         if len(free) != 1:
             raise ValueError(f"{mjcf_path}: expected one free joint (the floating base), found {len(free)}")
         self.base_body = self.model.jnt_bodyid[free[0]]
+        self.T_base_camera = camera_mount(self.model, camera_name)
         self.base_qpos, self.base_qvel = self.model.jnt_qposadr[free[0]], self.model.jnt_dofadr[free[0]]
         joint_ids = [self._joint_id(mjcf_path, name) for name in joint_names]
         self.qpos_idx = np.array([self.model.jnt_qposadr[j] for j in joint_ids])
