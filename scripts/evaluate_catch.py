@@ -1,0 +1,129 @@
+"""Closed-loop catch evaluation (paper Table I): sim robot <-> UDP <-> onboard runner process.
+
+For each speed bin, N throws from about 4 m aimed within 0.6 m of the net; a catch is the ball's
+centre passing through the net ring. Prints the success rates next to the paper's, the latency
+from the ball first in view to the latched target, and the runner's step timings.
+
+    PYTHONPATH=$PWD python scripts/evaluate_catch.py --throws-per-bin 5 --seed 0 --json outputs/catch.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from legged_catch import RESOURCES_DIR, ROOT_DIR
+from legged_catch.actuators import make_actuator
+from legged_catch.eventsim.simulator import SimulationConfig
+from legged_catch.onboard.linear_policy import write_linear_policy
+from legged_catch.onboard.policy import OnnxPolicy
+from legged_catch.onboard.policy_metadata import PolicyMetadata
+from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
+from legged_catch.simrobot.bridge import LockstepBridge
+from legged_catch.simrobot.catch_trial import TrialConfig, camera_config_for, run_trial
+from legged_catch.simrobot.net_ring import NetRing
+from legged_catch.simrobot.robot import MujocoRobot
+from legged_catch.simrobot.runner_process import RunnerProcess
+
+# Paper Table I: catch success by throw speed (22 throws in all, within 0.6 m of the net).
+SPEED_BINS = (("<8", (5.0, 8.0), 0.81), ("<10", (8.0, 10.0), 0.88), ("<12", (10.0, 12.0), 0.92), ("<15", (12.0, 15.0), 0.83))
+TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch/policy.onnx"
+MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
+
+
+def parse_args() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy", type=Path, default=TRAINED_POLICY,
+                        help="policy.onnx (default: the shipped policy; if absent, a stand-in that stands still)")
+    parser.add_argument("--throws-per-bin", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, help="write the per-bin results here")
+    parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
+                        help="the runner's impact estimator (none: the net target stays nominal)")
+    parser.add_argument("--actuator", choices=("pd", "net"), default="pd", help="joint drive model of the sim robot")
+    parser.add_argument("--mjcf", type=Path, default=MJCF)
+    return parser.parse_args()
+
+
+def stand_in_policy(directory: Path) -> Path:
+    """A contract-following ONNX whose action is always zero: the robot holds its stance."""
+    return write_linear_policy(directory / "stand_in_policy.onnx", PolicyMetadata())
+
+
+def summarise(results: list, paper: float) -> dict:
+    caught = sum(r.caught for r in results)
+    latencies = [r.first_ball_view_to_latch_ms for r in results if r.first_ball_view_to_latch_ms is not None]
+    return {"throws": len(results), "caught": caught, "success_rate": caught / len(results) if results else None,
+            "paper_success_rate": paper, "latched": len(latencies),
+            "latency_first_view_to_latch_ms_median": float(np.median(latencies)) if latencies else None,
+            "missed_answers": sum(r.log.missed_answers for r in results),
+            "throws_detail": [{"speed": r.speed, "aim_deviation_m": r.aim_deviation_m, "caught": r.caught,
+                               "crossing_distance_m": r.crossing_distance_m,
+                               "first_view_to_latch_ms": r.first_ball_view_to_latch_ms, "fell": r.log.fell}
+                              for r in results]}
+
+
+def _fmt(value, pattern: str) -> str:
+    return "-" if value is None else pattern.format(value)
+
+
+def main() -> int:
+    args = parse_args()
+    if args.throws_per_bin < 1:
+        sys.exit("error: --throws-per-bin must be >= 1")
+    stand_in = not args.policy.is_file()
+    if stand_in and args.policy != TRAINED_POLICY:
+        sys.exit(f"error: policy file not found: {args.policy}")
+    policy_path = stand_in_policy(ROOT_DIR / "outputs") if stand_in else args.policy
+    if stand_in:
+        print(f"NOTE: {TRAINED_POLICY} is not there yet; using a stand-in policy that only stands "
+              f"({policy_path}). The numbers below measure the pipeline, not a catching policy.")
+    metadata = OnnxPolicy(policy_path).metadata
+    robot = MujocoRobot(args.mjcf, metadata.joint_names, make_actuator(args.actuator, 1, metadata.num_joints, "cpu"))
+    sim_config = SimulationConfig(camera=camera_config_for(robot))
+    bins, started = [], time.perf_counter()
+    with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
+            RunnerProcess(policy_path, sim_socket.address, ("--estimator", args.estimator)) as runner:
+        sim_socket.peer = runner.address
+        bridge = LockstepBridge(robot, sim_socket, metadata.control_dt, NetRing(metadata.net_offset_b))
+        for b, (label, speed_range, paper) in enumerate(SPEED_BINS):
+            results = []
+            for i in range(args.throws_per_bin):
+                seed = args.seed * 10_000 + b * 1000 + i
+                result = run_trial(bridge, robot, np.asarray(metadata.default_joint_pos), sim_config, speed_range, seed,
+                                   TrialConfig())
+                results.append(result)
+                print(f"[{time.perf_counter() - started:7.1f} s] bin {label:>4} throw {i + 1}/{args.throws_per_bin}: "
+                      f"{result.speed:5.2f} m/s, aim {result.aim_deviation_m:.2f} m, "
+                      f"{'CAUGHT' if result.caught else 'missed'} (crossed {_fmt(result.crossing_distance_m, '{:.2f}')} m "
+                      f"from the net centre), view->latch {_fmt(result.first_ball_view_to_latch_ms, '{:.0f}')} ms",
+                      flush=True)
+            bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
+    report = {"policy": str(policy_path), "stand_in_policy": stand_in, "estimator": args.estimator,
+              "actuator": args.actuator, "seed": args.seed, "throws_per_bin": args.throws_per_bin,
+              "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
+    print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} {'view->latch':>11}")
+    for row in bins:
+        print(f"{row['bin']:>6} {row['throws']:>6} {row['caught']:>6} {row['success_rate']:>8.0%} "
+              f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} "
+              f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11}")
+    if runner.stats:
+        for name, timing in runner.stats["timing"].items():
+            if timing.get("count"):
+                print(f"runner {name:>15}: mean {timing['mean_ms']:.2f} ms, p99 {timing['p99_ms']:.2f} ms, "
+                      f"max {timing['max_ms']:.2f} ms over {timing['count']} calls")
+        print(f"runner drops: {runner.stats['dropped'] or 'none'}; stance holds: {runner.stats['held_stance'] or 'none'}")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report, indent=2))
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
