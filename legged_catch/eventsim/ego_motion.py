@@ -1,0 +1,79 @@
+"""Scripted motion of the robot's base while it waits for the ball: sway of the body and bob.
+
+Anything with a ``T_world_base(times) -> (N, 4, 4)`` method can drive the simulator (for example
+poses logged from the MuJoCo sim); this module gives the default, a sum of sinusoids.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from legged_catch.eventsim.validation import require_non_negative, require_positive
+
+
+class EgoMotion(Protocol):
+    """Source of base poses in the world at arbitrary times."""
+
+    def T_world_base(self, times: np.ndarray) -> np.ndarray:
+        """(N, 4, 4) base poses at the times (N,) in seconds."""
+
+
+@dataclass(frozen=True)
+class OscillationConfig:
+    """Amplitude and frequency of one sinusoidal degree of freedom."""
+
+    amplitude: float
+    frequency_hz: float
+
+    def __post_init__(self) -> None:
+        require_non_negative("oscillation amplitude", self.amplitude)
+        require_positive("oscillation frequency_hz", self.frequency_hz)
+
+
+@dataclass(frozen=True)
+class ScriptedEgoMotionConfig:
+    """A standing quadruped's body motion: a few degrees of rotation, 1-2 cm of bob and sway."""
+
+    base_height: float = 0.55  # m; the sole is about 0.55 m below the base (REFERENCE 3)
+    yaw_deg: OscillationConfig = OscillationConfig(3.0, 0.7)
+    pitch_deg: OscillationConfig = OscillationConfig(2.0, 1.9)
+    roll_deg: OscillationConfig = OscillationConfig(1.5, 1.3)
+    bob_m: OscillationConfig = OscillationConfig(0.015, 2.0)
+    sway_m: OscillationConfig = OscillationConfig(0.01, 0.9)
+
+    def __post_init__(self) -> None:
+        require_positive("ego-motion base_height", self.base_height)
+
+
+class ScriptedEgoMotion:
+    """Sum-of-sinusoids base motion with phases drawn from the seed."""
+
+    def __init__(self, config: ScriptedEgoMotionConfig, rng: np.random.Generator):
+        self.config = config
+        self._phases = rng.uniform(0, 2 * np.pi, 5)
+
+    def _wave(self, oscillation: OscillationConfig, phase: float, times: np.ndarray) -> np.ndarray:
+        return oscillation.amplitude * np.sin(2 * np.pi * oscillation.frequency_hz * times + phase)
+
+    def T_world_base(self, times: np.ndarray) -> np.ndarray:
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        c = self.config
+        yaw, pitch, roll, bob, sway = (
+            self._wave(oscillation, phase, times)
+            for oscillation, phase in zip((c.yaw_deg, c.pitch_deg, c.roll_deg, c.bob_m, c.sway_m), self._phases)
+        )
+        poses = np.tile(np.eye(4), (times.size, 1, 1))
+        poses[:, :3, :3] = Rotation.from_euler("ZYX", np.stack([yaw, pitch, roll], axis=1), degrees=True).as_matrix()
+        poses[:, 1, 3] = sway
+        poses[:, 2, 3] = c.base_height + bob
+        return poses
+
+    def nominal_T_world_base(self) -> np.ndarray:
+        """The pose the motion oscillates about (used to aim throws)."""
+        pose = np.eye(4)
+        pose[2, 3] = self.config.base_height
+        return pose
