@@ -1,0 +1,121 @@
+"""Time-indexed sensor buffers: the rolling event window, IMU samples and camera/base poses.
+
+Events arrive in packets of any size; the buffer keeps them as a list of validated chunks and
+only concatenates what a window needs, dropping what no later window can use.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from legged_catch.perception.events import EventInputError, EventPacket, ImuPacket
+
+
+class EventBuffer:
+    """Rolling buffer of time-ordered event packets."""
+
+    def __init__(self) -> None:
+        self._chunks: list[EventPacket] = []
+
+    @property
+    def last_t_us(self) -> int | None:
+        """Timestamp of the newest buffered event (None when empty)."""
+        return int(self._chunks[-1].t_us[-1]) if self._chunks else None
+
+    def append(self, packet: EventPacket) -> None:
+        if len(packet):
+            self._chunks.append(packet)
+
+    def window(self, t_start_us: int, t_end_us: int) -> EventPacket:
+        """Events with t_start_us < t <= t_end_us."""
+        pieces = []
+        for chunk in self._chunks:
+            if chunk.t_us[-1] <= t_start_us or chunk.t_us[0] > t_end_us:
+                continue
+            lo, hi = np.searchsorted(chunk.t_us, [t_start_us, t_end_us], side="right")
+            pieces.append(chunk.slice(lo, hi))
+        if not pieces:
+            empty = np.zeros(0, dtype=np.int16)
+            return EventPacket(empty, empty, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int8))
+        return EventPacket.concatenate(pieces)
+
+    def drop_before(self, t_us: int) -> None:
+        """Forget the chunks whose events are all at or before ``t_us``."""
+        self._chunks = [chunk for chunk in self._chunks if chunk.t_us[-1] > t_us]
+
+
+class ImuBuffer:
+    """Gyro samples (camera frame) for the mean angular rate over an event window."""
+
+    def __init__(self, history_us: int) -> None:
+        self._history_us = history_us
+        self._t = np.zeros(0, dtype=np.int64)
+        self._gyro = np.zeros((0, 3))
+        self.last_t_us: int | None = None
+
+    def append(self, packet: ImuPacket) -> None:
+        if packet.t_us.size == 0:
+            return
+        self._t = np.concatenate([self._t, packet.t_us])
+        self._gyro = np.concatenate([self._gyro, packet.gyro])
+        self.last_t_us = int(self._t[-1])
+        keep = self._t > self.last_t_us - self._history_us
+        self._t, self._gyro = self._t[keep], self._gyro[keep]
+
+    def mean_gyro(self, t_start_us: int, t_end_us: int) -> np.ndarray:
+        """Mean rate of the samples in the window; the nearest sample if none; zero without IMU."""
+        if self._t.size == 0:
+            return np.zeros(3)
+        inside = (self._t > t_start_us) & (self._t <= t_end_us)
+        if inside.any():
+            return self._gyro[inside].mean(axis=0)
+        nearest = int(np.argmin(np.abs(self._t - t_end_us)))
+        return self._gyro[nearest].copy()
+
+
+def interpolate_transform(T_a: np.ndarray, T_b: np.ndarray, alpha: float) -> np.ndarray:
+    """Rigid transform a fraction ``alpha`` of the way from T_a to T_b (geodesic in rotation)."""
+    relative, _ = cv2.Rodrigues(T_a[:3, :3].T @ T_b[:3, :3])
+    rotation, _ = cv2.Rodrigues(alpha * relative)
+    out = np.eye(4)
+    out[:3, :3] = T_a[:3, :3] @ rotation
+    out[:3, 3] = (1.0 - alpha) * T_a[:3, 3] + alpha * T_b[:3, 3]
+    return out
+
+
+class PoseBuffer:
+    """Time-stamped (T_world_camera, T_world_base) pairs, interpolated at query times."""
+
+    def __init__(self, history_us: int) -> None:
+        self._history_us = history_us
+        self._t: list[int] = []
+        self._camera: list[np.ndarray] = []
+        self._base: list[np.ndarray] = []
+
+    @property
+    def last_t_us(self) -> int | None:
+        return self._t[-1] if self._t else None
+
+    def append(self, t_us: int, T_world_camera: np.ndarray, T_world_base: np.ndarray) -> None:
+        self._t.append(int(t_us))
+        self._camera.append(T_world_camera)
+        self._base.append(T_world_base)
+        while len(self._t) > 2 and self._t[1] < self._t[-1] - self._history_us:
+            del self._t[0], self._camera[0], self._base[0]
+
+    def at(self, t_us: int) -> tuple[np.ndarray, np.ndarray]:
+        """(T_world_camera, T_world_base) at ``t_us``: interpolated inside, held outside the samples."""
+        if not self._t:
+            raise EventInputError("no pose yet: call push_pose(t_us, T_world_camera, T_world_base) before update")
+        k = int(np.searchsorted(self._t, t_us, side="right"))
+        if k == 0:
+            return self._camera[0], self._base[0]
+        if k == len(self._t):
+            return self._camera[-1], self._base[-1]
+        t_a, t_b = self._t[k - 1], self._t[k]
+        alpha = (t_us - t_a) / (t_b - t_a)
+        return (
+            interpolate_transform(self._camera[k - 1], self._camera[k], alpha),
+            interpolate_transform(self._base[k - 1], self._base[k], alpha),
+        )

@@ -1,0 +1,139 @@
+"""Validated event and IMU arrays: the one place where malformed sensor input is rejected.
+
+Everything downstream assumes integer pixel coordinates inside the sensor, microsecond
+timestamps that never go backwards and polarity in {-1, +1}; checking that once here keeps the
+pipeline free of defensive code and turns bad input into an error that names the problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class EventInputError(ValueError):
+    """Raised for event, IMU or pose input that is malformed (shape, dtype, range, order)."""
+
+
+@dataclass(frozen=True)
+class EventPacket:
+    """A time-ordered batch of events: pixel x, y (int16), t in microseconds (int64), p in {-1, +1} (int8)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    t_us: np.ndarray
+    p: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t_us.shape[0])
+
+    def slice(self, start: int, stop: int) -> "EventPacket":
+        """The events with index in [start, stop) (views, no copy)."""
+        return EventPacket(self.x[start:stop], self.y[start:stop], self.t_us[start:stop], self.p[start:stop])
+
+    @staticmethod
+    def concatenate(packets: list["EventPacket"]) -> "EventPacket":
+        """One packet holding all events of ``packets`` in order."""
+        if len(packets) == 1:
+            return packets[0]
+        return EventPacket(*(np.concatenate([getattr(pk, f) for pk in packets]) for f in ("x", "y", "t_us", "p")))
+
+
+def _as_1d(name: str, values, kinds: str) -> np.ndarray:
+    array = np.asarray(values)
+    if array.ndim != 1:
+        raise EventInputError(f"{name} must be a 1-D array, got shape {array.shape}")
+    if array.dtype.kind not in kinds:
+        raise EventInputError(f"{name} has dtype {array.dtype}; expected {'integer' if kinds == 'iu' else 'numeric'} values")
+    if array.dtype.kind == "f" and not np.all(np.isfinite(array)):
+        raise EventInputError(f"{name} contains NaN or infinite values")
+    return array
+
+
+def _integral(name: str, array: np.ndarray) -> np.ndarray:
+    """Integer view of ``array``; floats are accepted only when they hold whole numbers."""
+    if array.dtype.kind in "iu":
+        return array.astype(np.int64, copy=False)
+    if not np.all(array == np.round(array)):
+        raise EventInputError(f"{name} must hold whole numbers (pixels / microseconds), got fractional values")
+    return array.astype(np.int64)
+
+
+def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int | None = None) -> EventPacket:
+    """Validate raw event arrays and return them as an :class:`EventPacket`.
+
+    ``p`` may be {0, 1} or {-1, +1} (bool too); ``not_before_us`` is the last timestamp already
+    accepted, so that a stream pushed in pieces cannot go backwards between pieces either.
+    """
+    xs = _integral("x", _as_1d("x", x, "iuf"))
+    ys = _integral("y", _as_1d("y", y, "iuf"))
+    ts = _integral("t_us", _as_1d("t_us", t_us, "iuf"))
+    ps = _as_1d("p", p, "iufb")
+    n = ts.shape[0]
+    if not (xs.shape[0] == ys.shape[0] == ps.shape[0] == n):
+        raise EventInputError(f"x, y, t_us, p must have the same length, got {xs.shape[0]}, {ys.shape[0]}, {n}, {ps.shape[0]}")
+    if n and (xs.min() < 0 or xs.max() >= width):
+        raise EventInputError(f"x outside the sensor [0, {width}): min {xs.min()}, max {xs.max()}")
+    if n and (ys.min() < 0 or ys.max() >= height):
+        raise EventInputError(f"y outside the sensor [0, {height}): min {ys.min()}, max {ys.max()}")
+    if n > 1 and np.any(np.diff(ts) < 0):
+        first = int(np.argmax(np.diff(ts) < 0))
+        raise EventInputError(f"timestamps go backwards at index {first + 1}: {ts[first]} -> {ts[first + 1]} us")
+    if n and not_before_us is not None and ts[0] < not_before_us:
+        raise EventInputError(f"timestamps go backwards between pushes: {not_before_us} -> {ts[0]} us")
+    return EventPacket(xs.astype(np.int16), ys.astype(np.int16), ts, _signed_polarity(ps))
+
+
+def _signed_polarity(p: np.ndarray) -> np.ndarray:
+    values = np.unique(p)
+    if not (set(values.tolist()) <= {0, 1} or set(values.tolist()) <= {-1, 1}):
+        raise EventInputError(f"polarity must be in {{0, 1}} or {{-1, 1}}, got values {values[:6].tolist()}")
+    return np.where(p > 0, 1, -1).astype(np.int8)
+
+
+@dataclass(frozen=True)
+class ImuPacket:
+    """IMU samples in the camera frame: t in microseconds, gyro in rad/s, accelerometer in m/s^2."""
+
+    t_us: np.ndarray
+    gyro: np.ndarray
+    acc: np.ndarray
+
+
+def make_imu_packet(t_us, gyro_rad_s, acc_m_s2, not_before_us: int | None = None) -> ImuPacket:
+    """Validate IMU arrays: ``t_us`` (N,), ``gyro_rad_s`` and ``acc_m_s2`` (N, 3) (a single sample may be (3,))."""
+    ts = _integral("imu t_us", _as_1d("imu t_us", np.atleast_1d(t_us), "iuf"))
+    gyro = _vectors("gyro_rad_s", gyro_rad_s, ts.shape[0])
+    acc = _vectors("acc_m_s2", acc_m_s2, ts.shape[0])
+    if ts.shape[0] > 1 and np.any(np.diff(ts) < 0):
+        raise EventInputError("IMU timestamps go backwards")
+    if ts.shape[0] and not_before_us is not None and ts[0] < not_before_us:
+        raise EventInputError(f"IMU timestamps go backwards between pushes: {not_before_us} -> {ts[0]} us")
+    return ImuPacket(ts, gyro, acc)
+
+
+def _vectors(name: str, values, n: int) -> np.ndarray:
+    array = np.asarray(values, dtype=float)
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.shape != (n, 3):
+        raise EventInputError(f"{name} must have shape ({n}, 3), got {np.asarray(values).shape}")
+    if not np.all(np.isfinite(array)):
+        raise EventInputError(f"{name} contains NaN or infinite values")
+    return array
+
+
+def check_transform(name: str, transform) -> np.ndarray:
+    """Return ``transform`` as a float 4x4 rigid transform, or raise if it is not one."""
+    matrix = np.asarray(transform, dtype=float)
+    if matrix.shape != (4, 4):
+        raise EventInputError(f"{name} must be a 4x4 homogeneous transform, got shape {matrix.shape}")
+    if not np.all(np.isfinite(matrix)):
+        raise EventInputError(f"{name} contains NaN or infinite values")
+    rotation = matrix[:3, :3]
+    if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-4) or np.linalg.det(rotation) < 0:
+        raise EventInputError(f"{name} rotation block is not a proper rotation matrix")
+    if not np.allclose(matrix[3], [0.0, 0.0, 0.0, 1.0]):
+        raise EventInputError(f"{name} last row must be [0, 0, 0, 1], got {matrix[3].tolist()}")
+    return matrix

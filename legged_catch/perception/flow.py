@@ -1,0 +1,90 @@
+"""Dense Lucas-Kanade flow between consecutive timestamp images, restricted to the foreground.
+
+OpenCV's headless build has no dense LK (``cv2.optflow`` is contrib only), and Farneback / DIS
+want 8-bit images, so the classic single-scale LK is written here with box filters: pre-smooth
+both images, sum the structure tensor and the temporal terms over a window, solve the 2x2
+system per pixel and smooth the result. Only a box of mean +- k std of the foreground pixels is
+processed, which keeps the cost independent of the image size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FlowConfig:
+    """Box-filter sizes (pixels) and the foreground box (reference values)."""
+
+    prefilter_px: int = 15
+    window_px: int = 25
+    postfilter_px: int = 15
+    roi_std: float = 2.5
+    min_determinant: float = 1e-9
+
+    @property
+    def margin_px(self) -> int:
+        """Context each filter stage needs outside the processed box."""
+        return (self.prefilter_px + self.window_px + self.postfilter_px) // 2 + 1
+
+
+def foreground_box(mask: np.ndarray, roi_std: float) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1), end exclusive, of mean +- ``roi_std`` std of the mask pixels, or None if empty."""
+    ys, xs = np.nonzero(mask)
+    if xs.size == 0:
+        return None
+    height, width = mask.shape
+    box = []
+    for coords, size in ((xs, width), (ys, height)):
+        centre, spread = coords.mean(), coords.std()
+        box.append((max(0, int(np.floor(centre - roi_std * spread))), min(size, int(np.ceil(centre + roi_std * spread)) + 1)))
+    (x0, x1), (y0, y1) = box
+    return x0, y0, x1, y1
+
+
+def _box(image: np.ndarray, size: int) -> np.ndarray:
+    return cv2.boxFilter(image, cv2.CV_32F, (size, size), borderType=cv2.BORDER_REPLICATE)
+
+
+def lucas_kanade(previous: np.ndarray, current: np.ndarray, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pixel flow (u, v) in pixels per frame from ``previous`` to ``current`` (same-size float images)."""
+    if previous.shape != current.shape:
+        raise ValueError(f"flow images differ in shape: {previous.shape} vs {current.shape}")
+    i0 = _box(previous.astype(np.float32, copy=False), config.prefilter_px)
+    i1 = _box(current.astype(np.float32, copy=False), config.prefilter_px)
+    mean_image = 0.5 * (i0 + i1)
+    ix = cv2.Sobel(mean_image, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
+    iy = cv2.Sobel(mean_image, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
+    it = i1 - i0
+    window = config.window_px
+    sxx, syy, sxy = _box(ix * ix, window), _box(iy * iy, window), _box(ix * iy, window)
+    sxt, syt = _box(ix * it, window), _box(iy * it, window)
+    det = sxx * syy - sxy * sxy
+    valid = det > config.min_determinant
+    safe_det = np.where(valid, det, 1.0)
+    u = np.where(valid, (sxy * syt - syy * sxt) / safe_det, 0.0).astype(np.float32)
+    v = np.where(valid, (sxy * sxt - sxx * syt) / safe_det, 0.0).astype(np.float32)
+    return _box(u, config.postfilter_px), _box(v, config.postfilter_px)
+
+
+def foreground_flow(
+    previous: np.ndarray, current: np.ndarray, mask: np.ndarray, config: FlowConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Full-size flow images that are zero outside the foreground box of ``mask``."""
+    flow_u = np.zeros(mask.shape, dtype=np.float32)
+    flow_v = np.zeros(mask.shape, dtype=np.float32)
+    box = foreground_box(mask, config.roi_std)
+    if box is None:
+        return flow_u, flow_v
+    x0, y0, x1, y1 = box
+    m = config.margin_px
+    height, width = mask.shape
+    cx0, cy0, cx1, cy1 = max(0, x0 - m), max(0, y0 - m), min(width, x1 + m), min(height, y1 + m)
+    u, v = lucas_kanade(previous[cy0:cy1, cx0:cx1], current[cy0:cy1, cx0:cx1], config)
+    inner = (slice(y0 - cy0, y1 - cy0), slice(x0 - cx0, x1 - cx0))
+    flow_u[y0:y1, x0:x1] = u[inner]
+    flow_v[y0:y1, x0:x1] = v[inner]
+    return flow_u, flow_v

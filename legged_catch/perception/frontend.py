@@ -1,0 +1,163 @@
+"""The event frontend: events + IMU + odometry in, the ball's impact point in the base frame out.
+
+One :meth:`Frontend.update` runs the paper's pipeline (Sec. IV-A) on the rolling window that
+ends at the given time: motion-compensated timestamp image -> moving mask -> dense LK flow ->
+DBSCAN boxes -> depth from size -> world point -> RANSAC parabola -> impact point -> median.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from legged_catch.perception.buffers import EventBuffer, ImuBuffer, PoseBuffer
+from legged_catch.perception.camera import CameraModel
+from legged_catch.perception.clustering import ClusteringConfig, ObjectBox, detect_objects
+from legged_catch.perception.depth import DepthConfig, ball_in_camera
+from legged_catch.perception.events import EventInputError, check_transform, make_event_packet, make_imu_packet
+from legged_catch.perception.flow import FlowConfig, foreground_flow
+from legged_catch.perception.impact import MedianImpactFilter, impact_point
+from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
+from legged_catch.perception.throw import ThrowConfig, ThrowTrack
+from legged_catch.perception.timestamp_image import mean_timestamp_image
+from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, RansacConfig, Trajectory, fit_trajectory
+
+
+@dataclass(frozen=True)
+class FrontendConfig:
+    """Everything the frontend needs; defaults are the paper's or the reference values."""
+
+    camera: CameraModel
+    ball_diameter: float = 0.10  # m (the paper's rubber balls)
+    window_us: int = 35_000  # rolling event buffer length
+    min_events: int = 10  # fewer events in the window: no detection
+    motion_compensation: bool = True
+    gravity_world: tuple[float, float, float] = GRAVITY_WORLD_M_S2
+    segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
+    flow: FlowConfig = field(default_factory=FlowConfig)
+    clustering: ClusteringConfig = field(default_factory=ClusteringConfig)
+    depth: DepthConfig = field(default_factory=DepthConfig)
+    ransac: RansacConfig = field(default_factory=RansacConfig)
+    throw: ThrowConfig = field(default_factory=ThrowConfig)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.camera, CameraModel):
+            raise TypeError(f"camera must be a CameraModel, got {type(self.camera).__name__}")
+        if not (np.isfinite(self.ball_diameter) and self.ball_diameter > 0):
+            raise ValueError(f"ball_diameter must be positive (metres), got {self.ball_diameter}")
+        if self.window_us <= 0:
+            raise ValueError(f"window_us must be positive, got {self.window_us}")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What one update knows about the current throw.
+
+    ``impact_point_base``: median-filtered impact point (3,) in the base frame, or None;
+    ``time_to_impact_s``: from the update time, by the latest trajectory, or None;
+    ``trajectory``: world-frame (p0, v0, t0_us) or None; ``detections``: (N, 3) world points of
+    the current throw.
+    """
+
+    impact_point_base: np.ndarray | None
+    time_to_impact_s: float | None
+    trajectory: Trajectory | None
+    detections: np.ndarray
+
+
+class Frontend:
+    """Stateful event frontend; feed it sensor data, then call :meth:`update` at its rate."""
+
+    def __init__(self, config: FrontendConfig) -> None:
+        self.config = config
+        history_us = 4 * config.window_us
+        self._events = EventBuffer()
+        self._imu = ImuBuffer(history_us)
+        self._poses = PoseBuffer(history_us)
+        self._throw = ThrowTrack(config.throw)
+        self._median = MedianImpactFilter(config.throw.median_window)
+        self._rng = np.random.default_rng(config.ransac.seed)
+        self._previous_image: np.ndarray | None = None
+        self._last_update_us: int | None = None
+        self._trajectory: Trajectory | None = None
+        self.last_boxes: list[ObjectBox] = []  # for inspection and plots
+
+    def push_events(self, x, y, t_us, p) -> None:
+        """Add events (pixel x, y; t in microseconds, non-decreasing; p in {0,1} or {-1,1})."""
+        camera = self.config.camera
+        self._events.append(make_event_packet(x, y, t_us, p, camera.width, camera.height, self._events.last_t_us))
+
+    def push_imu(self, t_us, gyro_rad_s, acc_m_s2) -> None:
+        """Add IMU samples in the camera frame (gyro rad/s, accelerometer m/s^2)."""
+        self._imu.append(make_imu_packet(t_us, gyro_rad_s, acc_m_s2, self._imu.last_t_us))
+
+    def push_pose(self, t_us, T_world_camera, T_world_base) -> None:
+        """Add one odometry sample: camera and base poses (4x4) in the world frame."""
+        t = int(t_us)
+        if self._poses.last_t_us is not None and t < self._poses.last_t_us:
+            raise EventInputError(f"pose timestamps go backwards: {self._poses.last_t_us} -> {t} us")
+        self._poses.append(t, check_transform("T_world_camera", T_world_camera), check_transform("T_world_base", T_world_base))
+
+    def reset(self) -> None:
+        """Forget the current throw (its detections, trajectory and median filter)."""
+        self._throw.clear()
+        self._median.reset()
+        self._trajectory = None
+
+    def update(self, t_us) -> Estimate:
+        """Process the window ending at ``t_us`` and return the current estimate."""
+        t_end = int(t_us)
+        if self._last_update_us is not None and t_end < self._last_update_us:
+            raise EventInputError(f"update times go backwards: {self._last_update_us} -> {t_end} us")
+        self._last_update_us = t_end
+        t_start = t_end - self.config.window_us
+        events = self._events.window(t_start, t_end)
+        self._events.drop_before(t_start)
+        box_point = self._detect(events, t_start, t_end) if len(events) >= self.config.min_events else None
+        T_world_camera, T_world_base = self._poses.at(t_end)
+        point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
+        if self._throw.record(t_end, point_world, T_world_camera[:3, :3]):
+            self._median.reset()
+            self._trajectory = None
+        if point_world is not None and self._throw.ready:
+            self._refit(T_world_base)
+        return self._estimate(t_end, T_world_base)
+
+    def _detect(self, events, t_start: int, t_end: int) -> np.ndarray | None:
+        """Ball centre in the camera frame at ``t_end``, or None."""
+        config = self.config
+        gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
+        image = mean_timestamp_image(events, config.camera, gyro, t_start, t_end)
+        mask, rho = moving_mask(image, gyro, config.segmentation)
+        normalised_t = image.mean_t_s / np.float32(image.duration_s)
+        previous = self._previous_image if self._previous_image is not None else normalised_t
+        self._previous_image = normalised_t
+        flow_u, flow_v = foreground_flow(previous, normalised_t, mask, config.flow)
+        self.last_boxes = detect_objects(mask, rho, flow_u, flow_v, config.clustering)
+        if not self.last_boxes:
+            return None
+        return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, config.depth)
+
+    def _refit(self, T_world_base: np.ndarray) -> None:
+        t, points, rotations = self._throw.arrays()
+        trajectory, _ = fit_trajectory(t, points, rotations, self.config.ransac, self._rng, self.config.gravity_world)
+        if trajectory is None:
+            return
+        self._trajectory = trajectory
+        hit = impact_point(trajectory, T_world_base, self.config.gravity_world)
+        if hit is not None:
+            self._median.push(hit[0])
+
+    def _estimate(self, t_end: int, T_world_base: np.ndarray) -> Estimate:
+        time_to_impact = None
+        if self._trajectory is not None:
+            hit = impact_point(self._trajectory, T_world_base, self.config.gravity_world)
+            if hit is not None:
+                time_to_impact = hit[1] - (t_end - self._trajectory.t0_us) * 1e-6
+        return Estimate(
+            impact_point_base=self._median.value(),
+            time_to_impact_s=time_to_impact,
+            trajectory=self._trajectory,
+            detections=self._throw.arrays()[1],
+        )

@@ -1,0 +1,58 @@
+"""Impact point on the catching plane and the median filter over one throw's estimates.
+
+The plane goes through the base origin and is spanned by gravity and the base y axis, so its
+normal ``n = e_y x g`` (base frame) is orthogonal to gravity: along n the parabola is linear in
+time and ``t_imp = -(n . p0) / (n . v0)`` is exact (paper Sec. IV-A).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, Trajectory
+
+
+def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2) -> tuple[np.ndarray, float] | None:
+    """Impact point in the base frame and the impact time in seconds after ``trajectory.t0_us``.
+
+    None when the ball moves parallel to the plane (no crossing).
+    """
+    R_wb, t_wb = T_world_base[:3, :3], T_world_base[:3, 3]
+    p0 = R_wb.T @ (trajectory.p0 - t_wb)
+    v0 = R_wb.T @ trajectory.v0
+    gravity = R_wb.T @ np.asarray(gravity_world, dtype=float)
+    normal = np.cross([0.0, 1.0, 0.0], gravity)
+    approach = float(normal @ v0)
+    if abs(approach) < 1e-9 * max(1.0, float(np.linalg.norm(normal) * np.linalg.norm(v0))):
+        return None
+    t_imp = -float(normal @ p0) / approach
+    return p0 + v0 * t_imp + 0.5 * gravity * t_imp**2, t_imp
+
+
+class MedianImpactFilter:
+    """Component-wise median of the latest ``window`` impact estimates of the current throw."""
+
+    def __init__(self, window: int):
+        if window < 1:
+            raise ValueError(f"median window must be >= 1, got {window}")
+        self._estimates: deque[np.ndarray] = deque(maxlen=window)
+
+    def __len__(self) -> int:
+        return len(self._estimates)
+
+    def push(self, estimate: np.ndarray) -> np.ndarray:
+        """Add one estimate and return the filtered impact point."""
+        self._estimates.append(np.asarray(estimate, dtype=float))
+        return self.value()
+
+    def value(self) -> np.ndarray | None:
+        """Current median, or None before the first estimate."""
+        if not self._estimates:
+            return None
+        return np.median(np.stack(self._estimates), axis=0)
+
+    def reset(self) -> None:
+        """Forget the throw (a new one has started)."""
+        self._estimates.clear()

@@ -1,0 +1,59 @@
+"""Moving-pixel mask: smoothed rho above the adaptive threshold theta0 + theta1 * |w|, cleaned up.
+
+The threshold grows with the angular rate because a faster rotation leaves a larger residual
+after first-order compensation (paper Sec. IV-A). A small Gaussian over rho (where empty pixels
+count as old) removes sparse events before thresholding; opening removes isolated noise pixels
+and closing fills the holes inside the object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from legged_catch.perception.timestamp_image import TimestampImage
+
+
+@dataclass(frozen=True)
+class SegmentationConfig:
+    """Threshold and clean-up parameters (reference values from the paper's public code)."""
+
+    theta0: float = 0.2
+    theta1: float = 0.5  # per rad/s of mean angular rate
+    smoothing_px: int = 7  # Gaussian taps before thresholding (odd; 1 = off)
+    smoothing_sigma_px: float = 1.0
+    open_px: int = 3
+    recover_px: int = 2  # give back the object's rim that smoothing against empty pixels erodes
+    close_px: int = 4
+
+    def __post_init__(self) -> None:
+        if self.smoothing_px < 1 or self.smoothing_px % 2 == 0:
+            raise ValueError(f"smoothing_px must be odd and >= 1, got {self.smoothing_px}")
+        for name in ("open_px", "close_px"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+
+def rho_threshold(config: SegmentationConfig, gyro_rad_s: np.ndarray) -> float:
+    """theta0 + theta1 * |w| for the buffer's mean angular rate."""
+    return config.theta0 + config.theta1 * float(np.linalg.norm(gyro_rad_s))
+
+
+def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> tuple[np.ndarray, np.ndarray]:
+    """uint8 mask (1 = independently moving) and the smoothed rho it was thresholded from."""
+    rho = image.rho
+    if config.smoothing_px > 1:
+        size = (config.smoothing_px, config.smoothing_px)
+        rho = cv2.GaussianBlur(rho, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
+    threshold = rho_threshold(config, gyro_rad_s)
+    mask = (rho > threshold).astype(np.uint8)
+    if config.open_px > 1:
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((config.open_px, config.open_px), np.uint8))
+    if config.recover_px > 0:
+        grown = cv2.dilate(mask, np.ones((2 * config.recover_px + 1,) * 2, np.uint8))
+        mask = grown & (image.rho > threshold).astype(np.uint8)
+    if config.close_px > 1:
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((config.close_px, config.close_px), np.uint8))
+    return mask, rho

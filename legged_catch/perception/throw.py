@@ -1,0 +1,69 @@
+"""The detections of the current throw, and when a new throw begins.
+
+A throw ends after a few consecutive updates without a ball detection (reference: 5); the next
+detection then starts a new throw, so the RANSAC set and the median filter never mix two
+throws. Until then the last throw's estimate stays valid: the ball leaves the field of view
+before it reaches the robot.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ThrowConfig:
+    """Throw segmentation and history sizes (reference values; median window bounded on purpose)."""
+
+    reset_after_missed: int = 5
+    max_points: int = 50
+    min_points_for_fit: int = 4
+    median_window: int = 15
+
+
+class ThrowTrack:
+    """Detections (time, world point, camera rotation) of one throw."""
+
+    def __init__(self, config: ThrowConfig) -> None:
+        self._config = config
+        self._t_us: deque[int] = deque(maxlen=config.max_points)
+        self._points: deque[np.ndarray] = deque(maxlen=config.max_points)
+        self._rotations: deque[np.ndarray] = deque(maxlen=config.max_points)
+        self._missed = 0
+
+    def __len__(self) -> int:
+        return len(self._t_us)
+
+    def record(self, t_us: int, point_world: np.ndarray | None, rotation_wc: np.ndarray) -> bool:
+        """Add this update's detection (None = missed); True when it starts a new throw."""
+        if point_world is None:
+            self._missed += 1
+            return False
+        new_throw = self._missed >= self._config.reset_after_missed or not self._t_us
+        if new_throw:
+            self.clear()
+        self._missed = 0
+        self._t_us.append(int(t_us))
+        self._points.append(np.asarray(point_world, dtype=float))
+        self._rotations.append(np.asarray(rotation_wc, dtype=float))
+        return new_throw
+
+    @property
+    def ready(self) -> bool:
+        """Enough detections for a trajectory fit."""
+        return len(self) >= self._config.min_points_for_fit
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(N,) times, (N, 3) world points, (N, 3, 3) camera rotations."""
+        if not self._t_us:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3, 3))
+        return np.asarray(self._t_us, dtype=np.int64), np.stack(self._points), np.stack(self._rotations)
+
+    def clear(self) -> None:
+        self._t_us.clear()
+        self._points.clear()
+        self._rotations.clear()
+        self._missed = 0
