@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from legged_catch import RESOURCES_DIR, ROOT_DIR
@@ -27,6 +28,7 @@ from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.simrobot.bridge import LockstepBridge
 from legged_catch.simrobot.catch_trial import TrialConfig, camera_config_for, run_trial
 from legged_catch.simrobot.net_ring import NetRing
+from legged_catch.simrobot.reach_policy import write_reach_policy
 from legged_catch.simrobot.robot import MujocoRobot
 from legged_catch.simrobot.runner_process import RunnerProcess
 
@@ -34,12 +36,16 @@ from legged_catch.simrobot.runner_process import RunnerProcess
 SPEED_BINS = (("<8", (5.0, 8.0), 0.81), ("<10", (8.0, 10.0), 0.88), ("<12", (10.0, 12.0), 0.92), ("<15", (12.0, 15.0), 0.83))
 TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch/policy.onnx"
 MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
+NET_RADIUS = NetRing().radius
 
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", type=Path, default=TRAINED_POLICY,
-                        help="policy.onnx (default: the shipped policy; if absent, a stand-in that stands still)")
+                        help="policy.onnx (default: the shipped policy; if it is absent, the --stand-in)")
+    parser.add_argument("--stand-in", choices=("reach", "stand"), default="reach",
+                        help="policy used while the trained one is missing: a linear body-shift controller "
+                             "(legged_catch.simrobot.reach_policy) or zero actions")
     parser.add_argument("--throws-per-bin", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the per-bin results here")
@@ -50,21 +56,27 @@ def parse_args() -> argparse.Namespace:
     return parser.parse_args()
 
 
-def stand_in_policy(directory: Path) -> Path:
-    """A contract-following ONNX whose action is always zero: the robot holds its stance."""
-    return write_linear_policy(directory / "stand_in_policy.onnx", PolicyMetadata())
+def stand_in_policy(kind: str, mjcf: Path, directory: Path) -> Path:
+    """A contract-following ONNX for runs before the trained policy exists."""
+    if kind == "stand":
+        return write_linear_policy(directory / "stand_policy.onnx", PolicyMetadata())
+    return write_reach_policy(directory / "reach_policy.onnx", mujoco.MjModel.from_xml_path(str(mjcf)), PolicyMetadata())
 
 
 def summarise(results: list, paper: float) -> dict:
     caught = sum(r.caught for r in results)
     latencies = [r.first_ball_view_to_latch_ms for r in results if r.first_ball_view_to_latch_ms is not None]
+    errors = [r.latched_target_error_m for r in results if r.latched_target_error_m is not None]
     return {"throws": len(results), "caught": caught, "success_rate": caught / len(results) if results else None,
             "paper_success_rate": paper, "latched": len(latencies),
+            "latched_within_net_radius": sum(e < NET_RADIUS for e in errors),
+            "latched_target_error_m_median": float(np.median(errors)) if errors else None,
             "latency_first_view_to_latch_ms_median": float(np.median(latencies)) if latencies else None,
             "missed_answers": sum(r.log.missed_answers for r in results),
             "throws_detail": [{"speed": r.speed, "aim_deviation_m": r.aim_deviation_m, "caught": r.caught,
                                "crossing_distance_m": r.crossing_distance_m,
-                               "first_view_to_latch_ms": r.first_ball_view_to_latch_ms, "fell": r.log.fell}
+                               "first_view_to_latch_ms": r.first_ball_view_to_latch_ms,
+                               "latched_target_error_m": r.latched_target_error_m, "fell": r.log.fell}
                               for r in results]}
 
 
@@ -79,10 +91,10 @@ def main() -> int:
     stand_in = not args.policy.is_file()
     if stand_in and args.policy != TRAINED_POLICY:
         sys.exit(f"error: policy file not found: {args.policy}")
-    policy_path = stand_in_policy(ROOT_DIR / "outputs") if stand_in else args.policy
+    policy_path = stand_in_policy(args.stand_in, args.mjcf, ROOT_DIR / "outputs") if stand_in else args.policy
     if stand_in:
-        print(f"NOTE: {TRAINED_POLICY} is not there yet; using a stand-in policy that only stands "
-              f"({policy_path}). The numbers below measure the pipeline, not a catching policy.")
+        print(f"NOTE: {TRAINED_POLICY} is not there yet; using the {args.stand_in!r} stand-in policy "
+              f"({policy_path}), not a trained catching policy.")
     metadata = OnnxPolicy(policy_path).metadata
     robot = MujocoRobot(args.mjcf, metadata.joint_names, make_actuator(args.actuator, 1, metadata.num_joints, "cpu"))
     sim_config = SimulationConfig(camera=camera_config_for(robot))
@@ -101,16 +113,19 @@ def main() -> int:
                 print(f"[{time.perf_counter() - started:7.1f} s] bin {label:>4} throw {i + 1}/{args.throws_per_bin}: "
                       f"{result.speed:5.2f} m/s, aim {result.aim_deviation_m:.2f} m, "
                       f"{'CAUGHT' if result.caught else 'missed'} (crossed {_fmt(result.crossing_distance_m, '{:.2f}')} m "
-                      f"from the net centre), view->latch {_fmt(result.first_ball_view_to_latch_ms, '{:.0f}')} ms",
+                      f"from the net centre), view->latch {_fmt(result.first_ball_view_to_latch_ms, '{:.0f}')} ms, "
+                      f"latched target error {_fmt(result.latched_target_error_m, '{:.2f}')} m",
                       flush=True)
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
-    report = {"policy": str(policy_path), "stand_in_policy": stand_in, "estimator": args.estimator,
+    report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None, "estimator": args.estimator,
               "actuator": args.actuator, "seed": args.seed, "throws_per_bin": args.throws_per_bin,
               "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
-    print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} {'view->latch':>11}")
+    print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
+          f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11}")
     for row in bins:
         print(f"{row['bin']:>6} {row['throws']:>6} {row['caught']:>6} {row['success_rate']:>8.0%} "
-              f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} "
+              f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} {row['latched_within_net_radius']:>9} "
+              f"{_fmt(row['latched_target_error_m_median'], '{:.2f} m'):>8} "
               f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11}")
     if runner.stats:
         for name, timing in runner.stats["timing"].items():

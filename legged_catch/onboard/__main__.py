@@ -28,8 +28,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="host:port the joint targets go to")
     parser.add_argument("--estimator", choices=sorted(ESTIMATORS), default="frontend",
                         help="impact estimator: the event frontend, or none (hold the nominal net target)")
-    parser.add_argument("--latch-after-estimates", type=int, default=NetTargetConfig.latch_after_estimates,
-                        help="consecutive frontend impact estimates before the target latches")
+    parser.add_argument("--latch-after-stable-updates", type=int, default=NetTargetConfig.latch_after_stable_updates,
+                        help="consecutive frontend updates that must each move the impact point by less than "
+                             "--stability-tolerance-m before the target latches")
+    parser.add_argument("--stability-tolerance-m", type=float, default=NetTargetConfig.stability_tolerance_m)
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")
@@ -44,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         policy = OnnxPolicy(args.policy, args.metadata)
         estimator = ESTIMATORS[args.estimator]()
-        config = RunnerConfig(target=NetTargetConfig(latch_after_estimates=args.latch_after_estimates))
+        config = RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
+                                                     stability_tolerance_m=args.stability_tolerance_m))
         runner = OnboardRunner(policy, estimator, config)
     except (PolicyMetadataError, EstimatorUnavailable, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

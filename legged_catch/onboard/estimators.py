@@ -28,6 +28,9 @@ class NullEstimator:
     def update(self, t_us: int) -> NoEstimate:
         return NoEstimate()
 
+    def reset(self) -> None:
+        pass
+
 
 class EstimatorUnavailable(RuntimeError):
     """The requested estimator cannot be built on this install."""

@@ -1,10 +1,12 @@
 """Which net position the policy is asked to reach: the nominal one, or a latched impact point.
 
 Before a throw the target is the net's own nominal position (the policy stands still). Once the
-frontend's median-filtered impact point has been available for ``latch_after_estimates``
-consecutive updates the robot commits: the point is latched in the *world* frame, so that the
-base-frame target the policy sees moves correctly while the robot lunges, and it is released
-``hold_after_impact_s`` after the predicted impact.
+frontend's median-filtered impact point has settled, i.e. ``latch_after_stable_updates``
+consecutive updates each moved it by less than ``stability_tolerance_m``, the robot commits: the
+point is latched in the *world* frame, so that the base-frame target the policy sees moves
+correctly while the robot lunges, and it is released ``hold_after_impact_s`` after the
+predicted impact. Early fits from a handful of detections jump by metres; waiting for the
+median to settle trades a few frontend periods of latency for a usable target.
 """
 
 from __future__ import annotations
@@ -18,21 +20,24 @@ from legged_catch.onboard.frames import to_frame, to_world
 
 @dataclass(frozen=True)
 class NetTargetConfig:
-    latch_after_estimates: int = 3
+    latch_after_stable_updates: int = 3
+    stability_tolerance_m: float = 0.05
     hold_after_impact_s: float = 1.0
 
 
 class NetTargetSelector:
     def __init__(self, net_offset_b: np.ndarray, config: NetTargetConfig = NetTargetConfig()):
-        if config.latch_after_estimates < 1:
-            raise ValueError(f"latch_after_estimates must be >= 1, got {config.latch_after_estimates}")
+        if config.latch_after_stable_updates < 1 or not config.stability_tolerance_m > 0:
+            raise ValueError(f"latch_after_stable_updates must be >= 1 and stability_tolerance_m > 0, got {config}")
         self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
         self.config = config
         self.latched_world: np.ndarray | None = None
         self.latch_t_us: int | None = None
         self.release_t_us: int | None = None
-        self.consecutive = 0
+        self.stable_updates = 0
+        self._previous_point_b: np.ndarray | None = None
         self.latch_count = 0
+        self.release_count = 0
 
     @property
     def latched(self) -> bool:
@@ -46,8 +51,15 @@ class NetTargetSelector:
             return
         usable = (impact_point_b is not None and time_to_impact_s is not None and time_to_impact_s > 0
                   and np.all(np.isfinite(impact_point_b)) and np.isfinite(time_to_impact_s))
-        self.consecutive = self.consecutive + 1 if usable else 0
-        if self.consecutive >= self.config.latch_after_estimates:
+        if not usable:
+            self.stable_updates, self._previous_point_b = 0, None
+            return
+        point_b = np.asarray(impact_point_b, dtype=np.float64)
+        settled = (self._previous_point_b is not None
+                   and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
+        self.stable_updates = self.stable_updates + 1 if settled else 0
+        self._previous_point_b = point_b
+        if self.stable_updates >= self.config.latch_after_stable_updates:
             self.latched_world = to_world(transform_world_base, np.asarray(impact_point_b, dtype=np.float64))
             self.latch_t_us = t_us
             self.release_t_us = t_us + int((time_to_impact_s + self.config.hold_after_impact_s) * 1e6)
@@ -61,4 +73,6 @@ class NetTargetSelector:
 
     def _release_if_due(self, t_us: int) -> None:
         if self.release_t_us is not None and t_us >= self.release_t_us:
-            self.latched_world, self.release_t_us, self.consecutive = None, None, 0
+            self.latched_world, self.release_t_us = None, None
+            self.stable_updates, self._previous_point_b = 0, None
+            self.release_count += 1

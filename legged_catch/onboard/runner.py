@@ -51,6 +51,9 @@ class ImpactEstimator(Protocol):
 
     def update(self, t_us: int) -> ImpactEstimate: ...
 
+    def reset(self) -> None:
+        """Forget the current throw (called when a latched target is released)."""
+
 
 class Policy(Protocol):
     metadata: PolicyMetadata
@@ -114,6 +117,7 @@ class OnboardRunner:
         self._control_period_us = int(round(meta.control_dt * _US))
         self._frontend_period_us = int(round(config.frontend_period_s * _US))
         self.last_state_t_us: int | None = None
+        self._releases_seen = 0
 
     # ---- input ------------------------------------------------------------------------------
     def handle(self, datagram: bytes) -> JointTargets | None:
@@ -210,6 +214,13 @@ class OnboardRunner:
         if estimate is not None and self._transform_world_base is not None:
             self.target.observe(t_us, estimate.impact_point_base, estimate.time_to_impact_s,
                                 self._transform_world_base)
+        self._forget_released_throw()
+
+    def _forget_released_throw(self) -> None:
+        """After a released latch the frontend must not keep the old throw's median."""
+        if self.target.release_count != self._releases_seen:
+            self._releases_seen = self.target.release_count
+            self.estimator.reset()
 
     # ---- policy -------------------------------------------------------------------------------
     def _on_state(self, state: RobotState) -> JointTargets | None:
@@ -231,6 +242,7 @@ class OnboardRunner:
         if pose_age_us is None or pose_age_us > self.config.pose_timeout_s * _US:
             return self.hold_stance(state.t_us, "pose_stale")
         net_target_b = self.target.target_b(state.t_us, self._transform_world_base)
+        self._forget_released_throw()
         try:
             obs = self.builder.build(_observation_terms(state, net_target_b, self.previous_action))
         except (ObservationError, ValueError) as err:

@@ -55,6 +55,7 @@ class EpisodeLog:
     crossing_distance_m: float | None = None
     crossing_t_us: int | None = None
     latch_t_us: int | None = None
+    latched_target_b: np.ndarray | None = None
     held_stance_steps: int = 0
     missed_answers: int = 0
     stale_answers: int = 0
@@ -122,7 +123,7 @@ class LockstepBridge:
         if answer.flags & TargetFlags.HOLDING_STANCE:
             log.held_stance_steps += 1
         if answer.flags & TargetFlags.TARGET_LATCHED and log.latch_t_us is None:
-            log.latch_t_us = state.t_us
+            log.latch_t_us, log.latched_target_b = state.t_us, answer.net_target_b
 
     def _await_answer(self, t_us: int, log: EpisodeLog) -> JointTargets | None:
         deadline = time.monotonic() + self.config.answer_timeout_s

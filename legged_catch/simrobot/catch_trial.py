@@ -35,6 +35,7 @@ class TrialResult:
     caught: bool
     crossing_distance_m: float | None
     first_ball_view_to_latch_ms: float | None
+    latched_target_error_m: float | None  # |latched target - true impact point|, both in the settled base frame
     log: EpisodeLog
 
 
@@ -107,5 +108,7 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
                      ball=OffsetBall(aimed.throw, offset_s))
     seen_us = first_ball_view_us(recording, offset_us)
     latency = (log.latch_t_us - seen_us) / 1e3 if log.latch_t_us is not None and seen_us is not None else None
+    error = (None if log.latched_target_b is None
+             else float(np.linalg.norm(log.latched_target_b - recording.crossing_point_base)))
     return TrialResult(aimed.speed, float(np.linalg.norm(aimed.aim_offset_in_plane)), log.caught,
-                       log.crossing_distance_m, latency, log)
+                       log.crossing_distance_m, latency, error, log)

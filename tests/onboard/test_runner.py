@@ -36,6 +36,7 @@ class ScriptedEstimator:
         self.ball_from_us = ball_from_us
         self.updates: list[int] = []
         self.events = 0
+        self.resets = 0
 
     def push_events(self, x, y, t_us, p):
         self.events += len(x)
@@ -51,6 +52,9 @@ class ScriptedEstimator:
         if self.ball_from_us is not None and t_us >= self.ball_from_us:
             return Estimate(np.array([0.0, 0.3, 0.6]), 0.4)
         return Estimate(None, None)
+
+    def reset(self):
+        self.resets += 1
 
 
 def state(t_us: int, metadata, **overrides) -> bytes:
@@ -90,11 +94,21 @@ def test_target_is_nominal_before_the_throw_then_latched(runner, metadata):
     answers = run_steps(runner, metadata, 400_000)
     before = [a for a in answers if a.t_us < 200_000]
     assert all(np.allclose(a.net_target_b, metadata.net_offset_b) and a.flags == TargetFlags.NONE for a in before)
-    # Estimates from 200 ms on: latched at the third one (220 ms), the first answer after is 220 ms.
+    # Estimates from 200 ms on: settled for 3 updates at 230 ms; the next policy step is at 240 ms.
     latched = [a for a in answers if a.flags & TargetFlags.TARGET_LATCHED]
-    assert latched[0].t_us == 220_000 and runner.target.latch_t_us == 220_000
+    assert latched[0].t_us == 240_000 and runner.target.latch_t_us == 230_000
     np.testing.assert_allclose(latched[0].net_target_b, [0.0, 0.3, 0.6])
     assert all(np.all(np.isfinite(a.joint_pos_target)) for a in answers)
+
+
+def test_jumping_estimates_never_latch(policy_path, metadata):
+    class Jumping(ScriptedEstimator):
+        def update(self, t_us):
+            return Estimate(np.array([0.0, 0.3, 0.6 + 0.1 * (t_us // 10_000 % 2)]), 0.4)
+
+    runner = OnboardRunner(OnnxPolicy(policy_path), Jumping())
+    answers = run_steps(runner, metadata, 400_000)
+    assert not runner.target.latched and all(np.allclose(a.net_target_b, metadata.net_offset_b) for a in answers)
 
 
 def test_latched_target_stays_put_in_the_world_while_the_base_moves(runner, metadata):
@@ -106,9 +120,10 @@ def test_latched_target_stays_put_in_the_world_while_the_base_moves(runner, meta
 
 def test_target_released_after_the_predicted_impact(runner, metadata):
     answers = run_steps(runner, metadata, 2_000_000)
-    # Latched at 220 ms with impact 0.4 s later and a 1 s hold: released at 1.62 s, relatched at 1.64 s.
+    # Latched at 230 ms with impact 0.4 s later and a 1 s hold: released at 1.63 s, relatched at 1.66 s.
     released = [a.t_us for a in answers if 1_600_000 <= a.t_us < 1_700_000 and not a.flags & TargetFlags.TARGET_LATCHED]
-    assert released == [1_620_000] and runner.target.latch_count == 2
+    assert released == [1_640_000] and runner.target.latch_count == 2
+    assert runner.estimator.resets == 1  # the released throw is forgotten by the frontend
 
 
 def test_malformed_and_out_of_order_messages_are_dropped_and_logged(runner, metadata, caplog):
