@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -76,7 +77,8 @@ def summarise(results: list, paper: float) -> dict:
             "throws_detail": [{"speed": r.speed, "aim_deviation_m": r.aim_deviation_m, "caught": r.caught,
                                "crossing_distance_m": r.crossing_distance_m,
                                "first_view_to_latch_ms": r.first_ball_view_to_latch_ms,
-                               "latched_target_error_m": r.latched_target_error_m, "fell": r.log.fell}
+                               "latched_target_error_m": r.latched_target_error_m, "fell": r.log.fell,
+                               "started_latched": r.started_latched}
                               for r in results]}
 
 
@@ -84,8 +86,13 @@ def _fmt(value, pattern: str) -> str:
     return "-" if value is None else pattern.format(value)
 
 
+def _exit_on_sigterm(signum, frame) -> None:
+    raise SystemExit(f"stopped by signal {signum}")  # unwinds the context managers: the runner stops too
+
+
 def main() -> int:
     args = parse_args()
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
     if args.throws_per_bin < 1:
         sys.exit("error: --throws-per-bin must be >= 1")
     stand_in = not args.policy.is_file()
@@ -96,7 +103,11 @@ def main() -> int:
         print(f"NOTE: {TRAINED_POLICY} is not there yet; using the {args.stand_in!r} stand-in policy "
               f"({policy_path}), not a trained catching policy.")
     metadata = OnnxPolicy(policy_path).metadata
-    robot = MujocoRobot(args.mjcf, metadata.joint_names, make_actuator(args.actuator, 1, metadata.num_joints, "cpu"))
+    try:
+        actuator = make_actuator(args.actuator, 1, metadata.num_joints, "cpu")
+    except (ImportError, ValueError, TypeError) as err:
+        sys.exit(f"error: the {args.actuator!r} actuator model is not available here: {err}")
+    robot = MujocoRobot(args.mjcf, metadata.joint_names, actuator)
     sim_config = SimulationConfig(camera=camera_config_for(robot))
     bins, started = [], time.perf_counter()
     with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
@@ -114,7 +125,8 @@ def main() -> int:
                       f"{result.speed:5.2f} m/s, aim {result.aim_deviation_m:.2f} m, "
                       f"{'CAUGHT' if result.caught else 'missed'} (crossed {_fmt(result.crossing_distance_m, '{:.2f}')} m "
                       f"from the net centre), view->latch {_fmt(result.first_ball_view_to_latch_ms, '{:.0f}')} ms, "
-                      f"latched target error {_fmt(result.latched_target_error_m, '{:.2f}')} m",
+                      f"latched target error {_fmt(result.latched_target_error_m, '{:.2f}')} m"
+                      f"{' (WARNING: started with a latch left from before)' if result.started_latched else ''}",
                       flush=True)
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
     report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None, "estimator": args.estimator,

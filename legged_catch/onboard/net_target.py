@@ -2,11 +2,15 @@
 
 Before a throw the target is the net's own nominal position (the policy stands still). Once the
 frontend's median-filtered impact point has settled, i.e. ``latch_after_stable_updates``
-consecutive updates each moved it by less than ``stability_tolerance_m``, the robot commits: the
+consecutive updates that brought a new detection each moved it by less than
+``stability_tolerance_m`` (a median that merely stands still between detections proves
+nothing), the robot commits: the
 point is latched in the *world* frame, so that the base-frame target the policy sees moves
 correctly while the robot lunges, and it is released ``hold_after_impact_s`` after the
-predicted impact. Early fits from a handful of detections jump by metres; waiting for the
-median to settle trades a few frontend periods of latency for a usable target.
+predicted impact (at most ``max_latched_s`` after the latch). Early fits from a handful of
+detections jump by metres; waiting for the median to settle trades a few frontend periods of
+latency for a usable target. Points farther than ``max_target_offset_m`` from the nominal net,
+or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can catch.
 """
 
 from __future__ import annotations
@@ -23,6 +27,9 @@ class NetTargetConfig:
     latch_after_stable_updates: int = 3
     stability_tolerance_m: float = 0.05
     hold_after_impact_s: float = 1.0
+    max_latched_s: float = 2.0
+    max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
+    max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
 
 
 class NetTargetSelector:
@@ -36,6 +43,7 @@ class NetTargetSelector:
         self.release_t_us: int | None = None
         self.stable_updates = 0
         self._previous_point_b: np.ndarray | None = None
+        self._previous_detections: int | None = None
         self.latch_count = 0
         self.release_count = 0
 
@@ -43,17 +51,29 @@ class NetTargetSelector:
     def latched(self) -> bool:
         return self.latched_world is not None
 
+    def _usable(self, impact_point_b: np.ndarray | None, time_to_impact_s: float | None) -> bool:
+        if impact_point_b is None or time_to_impact_s is None:
+            return False
+        point_b = np.asarray(impact_point_b, dtype=np.float64)
+        return bool(np.all(np.isfinite(point_b)) and 0 < time_to_impact_s < self.config.max_time_to_impact_s
+                    and np.linalg.norm(point_b - self.net_offset_b) < self.config.max_target_offset_m)
+
     def observe(self, t_us: int, impact_point_b: np.ndarray | None, time_to_impact_s: float | None,
-                transform_world_base: np.ndarray) -> None:
-        """Feed one frontend update (made at ``t_us`` with the base pose of that time)."""
+                num_detections: int | None, transform_world_base: np.ndarray) -> None:
+        """Feed one frontend update (made at ``t_us`` with the base pose of that time).
+
+        ``num_detections``: how many ball detections the frontend holds for this throw (None when
+        the estimator does not say; then every update counts as new).
+        """
         self._release_if_due(t_us)
         if self.latched:
             return
-        usable = (impact_point_b is not None and time_to_impact_s is not None and time_to_impact_s > 0
-                  and np.all(np.isfinite(impact_point_b)) and np.isfinite(time_to_impact_s))
-        if not usable:
-            self.stable_updates, self._previous_point_b = 0, None
+        if not self._usable(impact_point_b, time_to_impact_s):
+            self._forget_estimates()
             return
+        if num_detections is not None and num_detections == self._previous_detections:
+            return  # no new detection: the median cannot have learnt anything
+        self._previous_detections = num_detections
         point_b = np.asarray(impact_point_b, dtype=np.float64)
         settled = (self._previous_point_b is not None
                    and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
@@ -62,7 +82,8 @@ class NetTargetSelector:
         if self.stable_updates >= self.config.latch_after_stable_updates:
             self.latched_world = to_world(transform_world_base, np.asarray(impact_point_b, dtype=np.float64))
             self.latch_t_us = t_us
-            self.release_t_us = t_us + int((time_to_impact_s + self.config.hold_after_impact_s) * 1e6)
+            hold_s = min(time_to_impact_s + self.config.hold_after_impact_s, self.config.max_latched_s)
+            self.release_t_us = t_us + int(hold_s * 1e6)
             self.latch_count += 1
 
     def target_b(self, t_us: int, transform_world_base: np.ndarray) -> np.ndarray:
@@ -74,5 +95,8 @@ class NetTargetSelector:
     def _release_if_due(self, t_us: int) -> None:
         if self.release_t_us is not None and t_us >= self.release_t_us:
             self.latched_world, self.release_t_us = None, None
-            self.stable_updates, self._previous_point_b = 0, None
+            self._forget_estimates()
             self.release_count += 1
+
+    def _forget_estimates(self) -> None:
+        self.stable_updates, self._previous_point_b, self._previous_detections = 0, None, None

@@ -38,6 +38,7 @@ from legged_catch.onboard.safety import SafetyClamp
 class ImpactEstimate(Protocol):
     impact_point_base: np.ndarray | None
     time_to_impact_s: float | None
+    detections: np.ndarray  # (N, 3) detections of the current throw (optional: then every update is new)
 
 
 class ImpactEstimator(Protocol):
@@ -212,8 +213,9 @@ class OnboardRunner:
         finally:
             self.timing["frontend_update"].record(self.clock() - started)
         if estimate is not None and self._transform_world_base is not None:
+            detections = getattr(estimate, "detections", None)
             self.target.observe(t_us, estimate.impact_point_base, estimate.time_to_impact_s,
-                                self._transform_world_base)
+                                None if detections is None else len(detections), self._transform_world_base)
         self._forget_released_throw()
 
     def _forget_released_throw(self) -> None:

@@ -23,7 +23,7 @@ from legged_catch.simrobot.robot import MujocoRobot
 
 @dataclass(frozen=True)
 class TrialConfig:
-    settle_s: float = 1.0  # stand in the loop before the throw (also lets the runner release its last latch)
+    settle_s: float = 1.5  # stand in the loop before the throw (with the gap, longer than the runner's max latch)
     episode_gap_s: float = 1.0  # robot clock skipped at each reset, so every stream keeps moving forward
     flight_margin_s: float = 0.5  # simulate this long past the recording if the ball has not crossed yet
 
@@ -36,6 +36,7 @@ class TrialResult:
     crossing_distance_m: float | None
     first_ball_view_to_latch_ms: float | None
     latched_target_error_m: float | None  # |latched target - true impact point|, both in the settled base frame
+    started_latched: bool  # the runner still held a latch from before: the throw is not clean
     log: EpisodeLog
 
 
@@ -96,7 +97,7 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
               speed_range: tuple[float, float], seed: int, config: TrialConfig = TrialConfig()) -> TrialResult:
     rng = np.random.default_rng(seed)
     robot.reset(default_joint_pos, time_s=robot.data.time + config.episode_gap_s)
-    bridge.run(config.settle_s)
+    settle = bridge.run(config.settle_s)
     bridge.drain()
     base = robot.T_world_base
     aimed = sample_throw(replace(sim_config.throw, speed_range=speed_range), base, rng)
@@ -111,4 +112,4 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
     error = (None if log.latched_target_b is None
              else float(np.linalg.norm(log.latched_target_b - recording.crossing_point_base)))
     return TrialResult(aimed.speed, float(np.linalg.norm(aimed.aim_offset_in_plane)), log.caught,
-                       log.crossing_distance_m, latency, error, log)
+                       log.crossing_distance_m, latency, error, settle.latch_t_us is not None, log)

@@ -3,11 +3,12 @@
 Not a learned policy and no lunge: it translates the base with the feet planted, using the legs'
 kinematics at the nominal stance. As one linear ONNX layer (the export contract, no torch):
 
-    action_t = (1 - leak) * action_{t-1} + gain * M (impact_point_b - net_offset_b) / action_scale
+    action = gain * M (impact_point_b - net_offset_b) / action_scale
 
-where M (12 x 3) maps a base translation to the joint offsets that keep every foot in place, so
-the ``actions`` observation term makes it a leaky integrator of the base-frame net error. It
-lets the closed loop be measured with a robot that moves before the trained policy lands.
+where M (12 x 3) maps a base translation to the joint offsets that keep every foot in place.
+Proportional on the base-frame error, so it gets part of the way (about 10 cm sideways before
+the body rolls); it is there to check the frames and signs of the whole loop (a latched target
+must move the net toward it) and to measure the loop with a robot that moves, not to catch.
 """
 
 from __future__ import annotations
@@ -47,14 +48,11 @@ def base_shift_jacobian(model: mujoco.MjModel, metadata: PolicyMetadata, step: f
     return shift
 
 
-def write_reach_policy(path: str | Path, model: mujoco.MjModel, metadata: PolicyMetadata, gain: float = 0.2,
-                       leak: float = 0.05) -> Path:
-    builder = ObservationBuilder(metadata)
-    target, previous = builder.slice_of("impact_point_b"), builder.slice_of("actions")
+def write_reach_policy(path: str | Path, model: mujoco.MjModel, metadata: PolicyMetadata, gain: float = 1.0) -> Path:
+    target = ObservationBuilder(metadata).slice_of("impact_point_b")
     target_scale = metadata.observation[[t.name for t in metadata.observation].index("impact_point_b")].scale
     per_metre = gain * base_shift_jacobian(model, metadata) / metadata.action_scale  # (12, 3)
     weight = np.zeros((metadata.obs_size, metadata.num_joints))
     weight[target] = per_metre.T / target_scale
-    weight[previous] = (1.0 - leak) * np.eye(metadata.num_joints)
     bias = -per_metre @ np.asarray(metadata.net_offset_b)
     return write_linear_policy(path, metadata, weight=weight, bias=bias)

@@ -111,6 +111,30 @@ def test_jumping_estimates_never_latch(policy_path, metadata):
     assert not runner.target.latched and all(np.allclose(a.net_target_b, metadata.net_offset_b) for a in answers)
 
 
+@dataclass
+class CountedEstimate:
+    impact_point_base: np.ndarray | None
+    time_to_impact_s: float | None
+    detections: np.ndarray
+
+
+@pytest.mark.parametrize("point, detections_per_update, latches", [
+    ((0.0, 0.3, 0.6), 1, True),  # a new detection every update, the median settled: latch
+    ((0.0, 0.3, 0.6), 0, False),  # the median stands still because nothing new arrives: no latch
+    ((0.0, 3.0, 0.6), 1, False),  # 3 m beside the net: not a catchable throw
+])
+def test_latch_needs_new_detections_and_a_plausible_point(policy_path, metadata, point, detections_per_update, latches):
+    class Counting(ScriptedEstimator):
+        def update(self, t_us):
+            count = 5 + detections_per_update * len(self.updates)
+            self.updates.append(t_us)
+            return CountedEstimate(np.array(point), 0.4, np.zeros((count, 3)))
+
+    runner = OnboardRunner(OnnxPolicy(policy_path), Counting())
+    run_steps(runner, metadata, 200_000)
+    assert runner.target.latched is latches
+
+
 def test_latched_target_stays_put_in_the_world_while_the_base_moves(runner, metadata):
     run_steps(runner, metadata, 240_000)
     runner.handle(pose(240_000, base_pos=(0.0, 0.1, 0.6)))  # the base stepped 10 cm left

@@ -2,25 +2,14 @@
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 import pytest
 
-from legged_catch import RESOURCES_DIR
-from legged_catch.actuators import make_actuator
 from legged_catch.onboard.estimators import NullEstimator
 from legged_catch.onboard.linear_policy import write_linear_policy
-from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadata
-from legged_catch.onboard.runner import OnboardRunner
-from legged_catch.onboard.service import serve
-from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
-from legged_catch.simrobot.bridge import LockstepBridge
-from legged_catch.simrobot.net_ring import NetRing
-from legged_catch.simrobot.robot import MujocoRobot
+from tests.simrobot.conftest import closed_loop
 
-MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
 
@@ -38,20 +27,8 @@ class StraightBall:
 
 @pytest.fixture
 def loop(tmp_path):
-    metadata = PolicyMetadata()
-    runner = OnboardRunner(OnnxPolicy(write_linear_policy(tmp_path / "stand.onnx", metadata)), NullEstimator())
-    robot = MujocoRobot(MJCF, metadata.joint_names, make_actuator("pd", 1, 12, "cpu"))
-    robot.reset(np.asarray(metadata.default_joint_pos), time_s=0.0)
-    stop = threading.Event()
-    with UdpEndpoint(UdpAddress()) as sim_socket, UdpEndpoint(UdpAddress()) as runner_socket:
-        sim_socket.peer, runner_socket.peer = runner_socket.address, sim_socket.address
-        thread = threading.Thread(target=serve, args=(runner, runner_socket, 1.0, 60.0, stop.is_set))
-        thread.start()
-        try:
-            yield runner, robot, LockstepBridge(robot, sim_socket, metadata.control_dt, NetRing(metadata.net_offset_b))
-        finally:
-            stop.set()
-            thread.join(timeout=5)
+    with closed_loop(write_linear_policy(tmp_path / "stand.onnx", PolicyMetadata()), NullEstimator()) as parts:
+        yield parts
 
 
 def test_standing_episode_and_ring_catch(loop):
