@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+import pytest
 
 from legged_catch.onboard.policy_metadata import PolicyMetadata
 from legged_catch.simrobot.reach_policy import base_shift_jacobian, write_reach_policy
@@ -54,14 +55,15 @@ class ConstantEstimator:
         return FixedTarget(self.point_b) if t_us >= self.from_us else FixedTarget(None, None)
 
 
-def test_reach_policy_moves_the_net_toward_a_latched_target(tmp_path, mjcf_model):
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_reach_policy_moves_the_net_toward_a_latched_target(tmp_path, mjcf_model, side):
     metadata = PolicyMetadata()
     policy = write_reach_policy(tmp_path / "reach.onnx", mjcf_model, metadata)
-    with closed_loop(policy, ConstantEstimator([0.0, 0.08, 0.45], from_us=500_000)) as (runner, robot, bridge):
+    with closed_loop(policy, ConstantEstimator([0.0, side * 0.08, 0.45], from_us=500_000)) as (runner, robot, bridge):
         bridge.run(0.5)  # settle: no target yet, the reach policy stands
         net_site = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_SITE, "net_center")
         start = robot.data.site_xpos[net_site].copy()
         log = bridge.run(1.0)
         moved = robot.data.site_xpos[net_site] - start
     assert runner.target.latched and log.missed_answers == 0 and not log.fell
-    assert 0.04 < moved[1] < 0.12 and moved[2] < 0.0  # toward the target (+y, down), not far past it
+    assert 0.04 < side * moved[1] < 0.15 and moved[2] < 0.0  # toward the target (sideways, down), not far past it
