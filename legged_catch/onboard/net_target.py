@@ -4,7 +4,8 @@ Before a throw the target is the net's own nominal position (the policy stands s
 frontend's median-filtered impact point has settled, i.e. ``latch_after_stable_updates``
 consecutive updates that brought a new detection each moved it by less than
 ``stability_tolerance_m`` (a median that merely stands still between detections proves
-nothing), the robot commits: the
+nothing), or once the predicted impact is less than ``commit_time_to_impact_s`` away (a late
+guess beats no manoeuvre: slow lobs leave the camera's view early), the robot commits: the
 point is latched in the *world* frame, so that the base-frame target the policy sees moves
 correctly while the robot lunges, and it is released ``hold_after_impact_s`` after the
 predicted impact (at most ``max_latched_s`` after the latch). Early fits from a handful of
@@ -26,6 +27,7 @@ from legged_catch.onboard.frames import to_frame, to_world
 class NetTargetConfig:
     latch_after_stable_updates: int = 3
     stability_tolerance_m: float = 0.05
+    commit_time_to_impact_s: float = 0.3
     hold_after_impact_s: float = 1.0
     max_latched_s: float = 2.0
     max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
@@ -71,16 +73,17 @@ class NetTargetSelector:
         if not self._usable(impact_point_b, time_to_impact_s):
             self._forget_estimates()
             return
-        if num_detections is not None and num_detections == self._previous_detections:
-            return  # no new detection: the median cannot have learnt anything
-        self._previous_detections = num_detections
         point_b = np.asarray(impact_point_b, dtype=np.float64)
-        settled = (self._previous_point_b is not None
-                   and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
-        self.stable_updates = self.stable_updates + 1 if settled else 0
-        self._previous_point_b = point_b
-        if self.stable_updates >= self.config.latch_after_stable_updates:
-            self.latched_world = to_world(transform_world_base, np.asarray(impact_point_b, dtype=np.float64))
+        if num_detections is None or num_detections != self._previous_detections:
+            # Only a new detection can show that the median has settled.
+            self._previous_detections = num_detections
+            settled = (self._previous_point_b is not None
+                       and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
+            self.stable_updates = self.stable_updates + 1 if settled else 0
+            self._previous_point_b = point_b
+        if (self.stable_updates >= self.config.latch_after_stable_updates
+                or time_to_impact_s < self.config.commit_time_to_impact_s):
+            self.latched_world = to_world(transform_world_base, point_b)
             self.latch_t_us = t_us
             hold_s = min(time_to_impact_s + self.config.hold_after_impact_s, self.config.max_latched_s)
             self.release_t_us = t_us + int(hold_s * 1e6)

@@ -135,6 +135,20 @@ def test_latch_needs_new_detections_and_a_plausible_point(policy_path, metadata,
     assert runner.target.latched is latches
 
 
+def test_latch_commits_when_the_impact_is_near_even_if_unsettled(policy_path, metadata):
+    class Closing(ScriptedEstimator):
+        """A jumping median (never settled) whose impact comes closer: 0.5 s away at 0 ms."""
+
+        def update(self, t_us):
+            self.updates.append(t_us)
+            jump = 0.1 * (len(self.updates) % 2)
+            return CountedEstimate(np.array([0.0, 0.3, 0.6 + jump]), 0.5 - t_us * 1e-6, np.zeros((len(self.updates), 3)))
+
+    runner = OnboardRunner(OnnxPolicy(policy_path), Closing())
+    run_steps(runner, metadata, 400_000)
+    assert runner.target.latch_t_us == 210_000  # the first update with less than 0.3 s to go
+
+
 def test_latched_target_stays_put_in_the_world_while_the_base_moves(runner, metadata):
     run_steps(runner, metadata, 240_000)
     runner.handle(pose(240_000, base_pos=(0.0, 0.1, 0.6)))  # the base stepped 10 cm left
