@@ -75,30 +75,28 @@ _US = 1_000_000
 _TICK_TOLERANCE = 0.1  # a state this fraction of a period early still gets its policy step
 
 
-def _observation_terms(state: RobotState, impact_point_b: np.ndarray, previous_action: np.ndarray) -> dict[str, Any]:
-    """Every observation term the runner can provide, by the names the metadata uses."""
-    return {
-        "impact_point_b": impact_point_b,
-        "projected_gravity": projected_gravity(state.quat_world_base),
-        "base_lin_vel": state.base_lin_vel_b,
-        "base_ang_vel": state.base_ang_vel_b,
-        "dof_pos": state.joint_pos,
-        "dof_vel": state.joint_vel,
-        "actions": previous_action,
-    }
-
-
-PROVIDED_TERMS = ("impact_point_b", "projected_gravity", "base_lin_vel", "base_ang_vel", "dof_pos", "dof_vel", "actions")
+# Where each observation term comes from: (robot state, net target in base, previous action) -> value.
+TermSource = Callable[[RobotState, np.ndarray, np.ndarray], np.ndarray]
+TERM_SOURCES: dict[str, TermSource] = {
+    "impact_point_b": lambda state, net_target_b, previous_action: net_target_b,
+    "projected_gravity": lambda state, net_target_b, previous_action: projected_gravity(state.quat_world_base),
+    "base_lin_vel": lambda state, net_target_b, previous_action: state.base_lin_vel_b,
+    "base_ang_vel": lambda state, net_target_b, previous_action: state.base_ang_vel_b,
+    "dof_pos": lambda state, net_target_b, previous_action: state.joint_pos,
+    "dof_vel": lambda state, net_target_b, previous_action: state.joint_vel,
+    # legged_gym keeps the previous action after clip_actions, before action_scale.
+    "actions": lambda state, net_target_b, previous_action: previous_action,
+}
 
 
 class OnboardRunner:
     def __init__(self, policy: Policy, estimator: ImpactEstimator, config: RunnerConfig = RunnerConfig(),
                  clock: Callable[[], float] = time.perf_counter):
         meta = policy.metadata
-        unknown = [t.name for t in meta.observation if t.name not in PROVIDED_TERMS]
+        unknown = [t.name for t in meta.observation if t.name not in TERM_SOURCES]
         if unknown:
             raise PolicyMetadataError(f"policy asks for observation terms the runner cannot provide: {unknown}; "
-                                      f"known: {list(PROVIDED_TERMS)}")
+                                      f"known: {list(TERM_SOURCES)}")
         self.policy, self.estimator, self.config, self.clock = policy, estimator, config, clock
         self.metadata = meta
         self.builder = ObservationBuilder(meta)
@@ -246,7 +244,8 @@ class OnboardRunner:
         net_target_b = self.target.target_b(state.t_us, self._transform_world_base)
         self._forget_released_throw()
         try:
-            obs = self.builder.build(_observation_terms(state, net_target_b, self.previous_action))
+            obs = self.builder.build({name: TERM_SOURCES[name](state, net_target_b, self.previous_action)
+                                      for name in self.builder.term_names})
         except (ObservationError, ValueError) as err:
             self.drops.drop("bad_state", str(err))
             return self.hold_stance(state.t_us, "bad_state")

@@ -18,6 +18,7 @@ from legged_catch.onboard.messages import (
     encode,
 )
 from legged_catch.onboard.policy import OnnxPolicy
+from legged_catch.onboard.policy_metadata import ObservationTerm, PolicyMetadata, PolicyMetadataError
 from legged_catch.onboard.runner import OnboardRunner
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
@@ -226,3 +227,10 @@ def test_previous_action_feeds_back_into_the_observation(tmp_path, metadata):
     runner = OnboardRunner(policy, ScriptedEstimator())
     run_steps(runner, metadata, 20_000)
     np.testing.assert_allclose(runner.previous_action, bias, rtol=1e-6)
+
+
+def test_policy_asking_for_an_unknown_term_is_refused_at_start(tmp_path):
+    odd = PolicyMetadata(observation=PolicyMetadata().observation + (ObservationTerm("foot_contacts", 4),))
+    policy = OnnxPolicy(write_linear_policy(tmp_path / "odd.onnx", odd))
+    with pytest.raises(PolicyMetadataError, match=r"cannot provide: \['foot_contacts'\]"):
+        OnboardRunner(policy, ScriptedEstimator())
