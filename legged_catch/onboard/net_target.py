@@ -4,8 +4,9 @@ Before a throw the target is the net's own nominal position (the policy stands s
 frontend's median-filtered impact point has settled, i.e. ``latch_after_stable_updates``
 consecutive updates that brought a new detection each moved it by less than
 ``stability_tolerance_m`` (a median that merely stands still between detections proves
-nothing), or once the predicted impact is less than ``commit_time_to_impact_s`` away (a late
-guess beats no manoeuvre: slow lobs leave the camera's view early), the robot commits: the
+nothing), or once the last plausible estimate's impact is less than ``commit_time_to_impact_s`` away,
+even if the frontend has lost the ball since (a late guess beats no manoeuvre: slow lobs leave
+the camera's view early and the frontend then forgets the throw), the robot commits: the
 point is latched in the *world* frame, so that the base-frame target the policy sees moves
 correctly while the robot lunges, and it is released ``hold_after_impact_s`` after the
 predicted impact (at most ``max_latched_s`` after the latch). Early fits from a handful of
@@ -46,6 +47,7 @@ class NetTargetSelector:
         self.stable_updates = 0
         self._previous_point_b: np.ndarray | None = None
         self._previous_detections: int | None = None
+        self._candidate: tuple[np.ndarray, int] | None = None  # (impact point in the world, impact time)
         self.latch_count = 0
         self.release_count = 0
 
@@ -70,24 +72,33 @@ class NetTargetSelector:
         self._release_if_due(t_us)
         if self.latched:
             return
-        if not self._usable(impact_point_b, time_to_impact_s):
-            self._forget_estimates()
+        if self._usable(impact_point_b, time_to_impact_s):
+            point_b = np.asarray(impact_point_b, dtype=np.float64)
+            # Kept in the world frame: it stays valid if the frontend later loses the ball.
+            self._candidate = (to_world(transform_world_base, point_b), t_us + int(time_to_impact_s * 1e6))
+            if num_detections is None or num_detections != self._previous_detections:
+                # Only a new detection can show that the median has settled.
+                self._previous_detections = num_detections
+                settled = (self._previous_point_b is not None
+                           and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
+                self.stable_updates = self.stable_updates + 1 if settled else 0
+                self._previous_point_b = point_b
+        else:
+            self.stable_updates, self._previous_point_b, self._previous_detections = 0, None, None
+        if self._candidate is None:
             return
-        point_b = np.asarray(impact_point_b, dtype=np.float64)
-        if num_detections is None or num_detections != self._previous_detections:
-            # Only a new detection can show that the median has settled.
-            self._previous_detections = num_detections
-            settled = (self._previous_point_b is not None
-                       and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
-            self.stable_updates = self.stable_updates + 1 if settled else 0
-            self._previous_point_b = point_b
-        if (self.stable_updates >= self.config.latch_after_stable_updates
-                or time_to_impact_s < self.config.commit_time_to_impact_s):
-            self.latched_world = to_world(transform_world_base, point_b)
-            self.latch_t_us = t_us
-            hold_s = min(time_to_impact_s + self.config.hold_after_impact_s, self.config.max_latched_s)
-            self.release_t_us = t_us + int(hold_s * 1e6)
-            self.latch_count += 1
+        point_world, impact_t_us = self._candidate
+        if impact_t_us <= t_us:
+            self._candidate = None  # that ball has passed
+        elif (self.stable_updates >= self.config.latch_after_stable_updates
+              or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
+            self._latch(t_us, point_world, impact_t_us)
+
+    def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
+        self.latched_world, self.latch_t_us = point_world, t_us
+        hold_us = min(impact_t_us - t_us + self.config.hold_after_impact_s * 1e6, self.config.max_latched_s * 1e6)
+        self.release_t_us = t_us + int(hold_us)
+        self.latch_count += 1
 
     def target_b(self, t_us: int, transform_world_base: np.ndarray) -> np.ndarray:
         self._release_if_due(t_us)
@@ -103,3 +114,4 @@ class NetTargetSelector:
 
     def _forget_estimates(self) -> None:
         self.stable_updates, self._previous_point_b, self._previous_detections = 0, None, None
+        self._candidate = None

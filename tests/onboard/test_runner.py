@@ -150,6 +150,23 @@ def test_latch_commits_when_the_impact_is_near_even_if_unsettled(policy_path, me
     assert runner.target.latch_t_us == 210_000  # the first update with less than 0.3 s to go
 
 
+def test_latch_commits_to_the_last_estimate_after_the_frontend_lost_the_ball(policy_path, metadata):
+    class Losing(ScriptedEstimator):
+        """Two jumping estimates at 0 and 10 ms (impact 0.5 s away), then the ball is lost."""
+
+        def update(self, t_us):
+            self.updates.append(t_us)
+            if t_us > 10_000:
+                return CountedEstimate(None, None, np.zeros((0, 3)))
+            return CountedEstimate(np.array([0.0, 0.3, 0.6 + t_us * 1e-5]), 0.5 - t_us * 1e-6, np.zeros((len(self.updates), 3)))
+
+    runner = OnboardRunner(OnnxPolicy(policy_path), Losing())
+    answers = run_steps(runner, metadata, 400_000)
+    assert runner.target.latch_t_us == 210_000  # impact predicted at 500 ms, under 0.3 s away from 210 ms on
+    latched = [a for a in answers if a.flags & TargetFlags.TARGET_LATCHED]
+    np.testing.assert_allclose(latched[0].net_target_b, [0.0, 0.3, 0.7])
+
+
 def test_latched_target_stays_put_in_the_world_while_the_base_moves(runner, metadata):
     run_steps(runner, metadata, 240_000)
     runner.handle(pose(240_000, base_pos=(0.0, 0.1, 0.6)))  # the base stepped 10 cm left
