@@ -68,11 +68,14 @@ def detect_objects(
     mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, config: ClusteringConfig
 ) -> list[ObjectBox]:
     """Cluster the blobs of ``mask`` and return their boxes, largest rotated rect first."""
-    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    if n_labels <= 1:
+    left, top, width, height = cv2.boundingRect(mask)  # work on the crop that holds the foreground
+    if width == 0 or height == 0:
         return []
-    ys, xs = np.nonzero(mask)
+    crop = (slice(top, top + height), slice(left, left + width))
+    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(mask[crop], connectivity=8)
+    ys, xs = np.nonzero(mask[crop])
     pixel_labels = labels[ys, xs]
+    rho, flow_u, flow_v = rho[crop], flow_u[crop], flow_v[crop]
     areas = stats[1:, cv2.CC_STAT_AREA]
     keep = np.argsort(areas)[::-1][: config.max_components] + 1  # label ids, background is 0
     counts = np.bincount(pixel_labels, minlength=n_labels).astype(float)
@@ -82,8 +85,10 @@ def detect_objects(
 
     flows = np.column_stack([mean_of(flow_u), mean_of(flow_v)])[keep]
     rhos = mean_of(rho)[keep]
-    left, top = stats[keep, cv2.CC_STAT_LEFT], stats[keep, cv2.CC_STAT_TOP]
-    rects = np.column_stack([left, top, left + stats[keep, cv2.CC_STAT_WIDTH], top + stats[keep, cv2.CC_STAT_HEIGHT]]).astype(float)
+    x0, y0 = stats[keep, cv2.CC_STAT_LEFT], stats[keep, cv2.CC_STAT_TOP]
+    rects = np.column_stack([x0, y0, x0 + stats[keep, cv2.CC_STAT_WIDTH], y0 + stats[keep, cv2.CC_STAT_HEIGHT]]).astype(float)
+    rects += [left, top, left, top]
+    xs, ys = xs + left, ys + top
     cost = cluster_cost(rects, flows, rhos, config)
     cluster_of = DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
     label_to_cluster = np.full(n_labels, -1)

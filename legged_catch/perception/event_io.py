@@ -101,7 +101,10 @@ def read_aedat4(path: str | Path) -> Recording:
         import aedat
     except ImportError as err:
         raise ImportError("reading AEDAT4 needs the 'aedat' package: pip install aedat") from err
-    decoder = aedat.Decoder(str(path))
+    try:
+        decoder = aedat.Decoder(str(path))
+    except Exception as err:  # the Rust decoder raises plain exceptions for corrupt files
+        raise EventInputError(f"{path}: not a readable AEDAT4 file ({err})") from err
     streams = decoder.id_to_stream()
     event_ids = [sid for sid, info in streams.items() if info["type"] == "events"]
     if not event_ids:

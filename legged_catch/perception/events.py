@@ -52,12 +52,18 @@ def _as_1d(name: str, values, kinds: str) -> np.ndarray:
 
 
 def _integral(name: str, array: np.ndarray) -> np.ndarray:
-    """Integer view of ``array``; floats are accepted only when they hold whole numbers."""
+    """``array`` itself if integer; floats are accepted only when they hold whole numbers."""
     if array.dtype.kind in "iu":
-        return array.astype(np.int64, copy=False)
+        return array
     if not np.all(array == np.round(array)):
         raise EventInputError(f"{name} must hold whole numbers (pixels / microseconds), got fractional values")
     return array.astype(np.int64)
+
+
+def _check_range(name: str, values: np.ndarray, size: int) -> None:
+    low, high = values.min(), values.max()
+    if low < 0 or high >= size:
+        raise EventInputError(f"{name} outside the sensor [0, {size}): min {low}, max {high}")
 
 
 def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int | None = None) -> EventPacket:
@@ -68,27 +74,33 @@ def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int
     """
     xs = _integral("x", _as_1d("x", x, "iuf"))
     ys = _integral("y", _as_1d("y", y, "iuf"))
-    ts = _integral("t_us", _as_1d("t_us", t_us, "iuf"))
+    ts = _integral("t_us", _as_1d("t_us", t_us, "iuf")).astype(np.int64, copy=False)
     ps = _as_1d("p", p, "iufb")
     n = ts.shape[0]
     if not (xs.shape[0] == ys.shape[0] == ps.shape[0] == n):
         raise EventInputError(f"x, y, t_us, p must have the same length, got {xs.shape[0]}, {ys.shape[0]}, {n}, {ps.shape[0]}")
-    if n and (xs.min() < 0 or xs.max() >= width):
-        raise EventInputError(f"x outside the sensor [0, {width}): min {xs.min()}, max {xs.max()}")
-    if n and (ys.min() < 0 or ys.max() >= height):
-        raise EventInputError(f"y outside the sensor [0, {height}): min {ys.min()}, max {ys.max()}")
-    if n > 1 and np.any(np.diff(ts) < 0):
-        first = int(np.argmax(np.diff(ts) < 0))
-        raise EventInputError(f"timestamps go backwards at index {first + 1}: {ts[first]} -> {ts[first + 1]} us")
+    if n:
+        _check_range("x", xs, width)
+        _check_range("y", ys, height)
+    if n > 1:
+        backwards = np.diff(ts) < 0
+        if backwards.any():
+            first = int(np.argmax(backwards))
+            raise EventInputError(f"timestamps go backwards at index {first + 1}: {ts[first]} -> {ts[first + 1]} us")
     if n and not_before_us is not None and ts[0] < not_before_us:
         raise EventInputError(f"timestamps go backwards between pushes: {not_before_us} -> {ts[0]} us")
     return EventPacket(xs.astype(np.int16), ys.astype(np.int16), ts, _signed_polarity(ps))
 
 
 def _signed_polarity(p: np.ndarray) -> np.ndarray:
-    values = np.unique(p)
-    if not (set(values.tolist()) <= {0, 1} or set(values.tolist()) <= {-1, 1}):
-        raise EventInputError(f"polarity must be in {{0, 1}} or {{-1, 1}}, got values {values[:6].tolist()}")
+    """p as int8 in {-1, +1}; {0, 1} maps 0 to -1."""
+    if p.dtype == bool or p.size == 0:
+        return np.where(p, 1, -1).astype(np.int8)
+    low, high = p.min(), p.max()
+    binary = low >= 0 and high <= 1
+    signed = low >= -1 and high <= 1 and not np.any(p == 0)
+    if not (binary or signed) or (p.dtype.kind == "f" and not np.all(np.abs(p) == np.round(np.abs(p)))):
+        raise EventInputError(f"polarity must be in {{0, 1}} or {{-1, 1}}, got values in [{low}, {high}]")
     return np.where(p > 0, 1, -1).astype(np.int8)
 
 

@@ -33,16 +33,14 @@ class FlowConfig:
 
 def foreground_box(mask: np.ndarray, roi_std: float) -> tuple[int, int, int, int] | None:
     """(x0, y0, x1, y1), end exclusive, of mean +- ``roi_std`` std of the mask pixels, or None if empty."""
-    ys, xs = np.nonzero(mask)
-    if xs.size == 0:
+    points = cv2.findNonZero(mask)
+    if points is None:
         return None
-    height, width = mask.shape
-    box = []
-    for coords, size in ((xs, width), (ys, height)):
-        centre, spread = coords.mean(), coords.std()
-        box.append((max(0, int(np.floor(centre - roi_std * spread))), min(size, int(np.ceil(centre + roi_std * spread)) + 1)))
-    (x0, x1), (y0, y1) = box
-    return x0, y0, x1, y1
+    coords = points.reshape(-1, 2).astype(np.float32)
+    centre, spread = coords.mean(axis=0), coords.std(axis=0)
+    low = np.maximum(0, np.floor(centre - roi_std * spread)).astype(int)
+    high = np.minimum([mask.shape[1], mask.shape[0]], np.ceil(centre + roi_std * spread).astype(int) + 1)
+    return int(low[0]), int(low[1]), int(high[0]), int(high[1])
 
 
 def _box(image: np.ndarray, size: int) -> np.ndarray:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from legged_catch.perception.buffers import EventBuffer, ImuBuffer, PoseBuffer
@@ -133,6 +134,9 @@ class Frontend:
         normalised_t = image.mean_t_s / np.float32(image.duration_s)
         previous = self._previous_image if self._previous_image is not None else normalised_t
         self._previous_image = normalised_t
+        if cv2.countNonZero(mask) == 0:
+            self.last_boxes = []
+            return None
         flow_u, flow_v = foreground_flow(previous, normalised_t, mask, config.flow)
         self.last_boxes = detect_objects(mask, rho, flow_u, flow_v, config.clustering)
         if not self.last_boxes:

@@ -98,6 +98,8 @@ class _Renderer:
         scene = self.scene
         intensity = self.static_background.copy() if self.static_background is not None else self.background(t_s)
         centre, radius = scene.ball_in_image(t_s)
+        if radius <= 0:  # ball behind the camera
+            return np.log(1e-3 + intensity.astype(np.float64))
         offset = (self.rectified - centre) / radius
         on_ball = np.einsum("ij,ij->i", offset, offset) < 1.0
         stripes = np.sin(6.0 * offset[on_ball, 0]) * np.cos(6.0 * offset[on_ball, 1])

@@ -76,12 +76,19 @@ def mean_timestamp_image(
     inside = (ui >= 0) & (ui < width) & (vi >= 0) & (vi < height)
     flat = vi[inside] * width + ui[inside]
     t_rel_s = (events.t_us[inside] - t_start_us) * 1e-6
-    count = np.bincount(flat, minlength=width * height).reshape(height, width)
-    sum_t = np.bincount(flat, weights=t_rel_s, minlength=width * height).reshape(height, width)
-    occupied = count > 0
-    mean_t = np.divide(sum_t, count, out=np.zeros_like(sum_t), where=occupied).astype(np.float32)
+    count = np.bincount(flat, minlength=width * height)
+    sum_t = np.bincount(flat, weights=t_rel_s, minlength=width * height)
+    # Read everything back at the events' pixels instead of scanning the image: each occupied
+    # pixel appears count times, so weights 1/count give per-pixel (not per-event) averages.
+    count_at_event = count[flat]
+    mean_at_event = (sum_t[flat] / count_at_event).astype(np.float32)
+    pixel_weight = 1.0 / count_at_event
+    n_occupied = float(pixel_weight.sum())
+    mean_of_image = float(pixel_weight @ mean_at_event) / n_occupied if flat.size else 0.0
     duration_s = (t_end_us - t_start_us) * 1e-6
-    n_occupied = int(np.count_nonzero(occupied))
-    mean_of_image = float(mean_t.sum()) / n_occupied if n_occupied else 0.0
-    rho = (mean_t - np.float32(mean_of_image)) / np.float32(duration_s)
-    return TimestampImage(mean_t_s=mean_t, count=count, rho=rho, duration_s=duration_s)
+    mean_t = np.zeros(width * height, dtype=np.float32)
+    mean_t[flat] = mean_at_event
+    rho = np.full(width * height, -mean_of_image / duration_s, dtype=np.float32)
+    rho[flat] = (mean_at_event - np.float32(mean_of_image)) / np.float32(duration_s)
+    shape = (height, width)
+    return TimestampImage(mean_t_s=mean_t.reshape(shape), count=count.reshape(shape), rho=rho.reshape(shape), duration_s=duration_s)

@@ -1,0 +1,72 @@
+"""The ball is found with the right box over a static and over a rotating textured background."""
+
+import numpy as np
+import pytest
+
+from legged_catch.perception.clustering import ClusteringConfig, cluster_cost, detect_objects, rect_gaps
+from legged_catch.perception.flow import FlowConfig, foreground_flow
+from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
+from legged_catch.perception.timestamp_image import mean_timestamp_image
+from tests.perception.conftest import TEST_CAMERA, WINDOW_US, window
+
+STEP_US = 5_000
+
+
+def _boxes(scene, events, t_end_us):
+    """Run the detection stages on the window ending at ``t_end_us`` (flow from the previous step)."""
+    gyro = np.asarray(scene.gyro_rad_s, dtype=float)
+    images = []
+    for t in (t_end_us - STEP_US, t_end_us):
+        image = mean_timestamp_image(window(events, t), TEST_CAMERA, gyro, t - WINDOW_US, t)
+        images.append(image.mean_t_s / image.duration_s)
+    mask, rho = moving_mask(image, gyro, SegmentationConfig())
+    flow_u, flow_v = foreground_flow(images[0], images[1], mask, FlowConfig())
+    return detect_objects(mask, rho, flow_u, flow_v, ClusteringConfig())
+
+
+@pytest.mark.parametrize("scene_name", ["static_disc", "rotating_disc"])
+@pytest.mark.parametrize("t_end_us", [65_000, 80_000])
+def test_ball_box(scene_name, t_end_us, request):
+    scene, events = request.getfixturevalue(scene_name)
+    boxes = _boxes(scene, events, t_end_us)
+    centre, radius = scene.ball_in_image(t_end_us * 1e-6)
+    assert len(boxes) == 1, f"expected only the ball, got {[(b.center, b.size) for b in boxes]}"
+    box = boxes[0]
+    # The segmented region is the newest part of the ball's sweep, so the box centre leads the
+    # true centre a little along the motion, but stays on the ball.
+    assert np.hypot(*(np.asarray(box.center) - centre)) < radius
+    assert 0.7 * 2 * radius <= box.long_side <= 1.3 * 2 * radius
+    # The ball moves right at about 600 px/s, i.e. 3 px per 5 ms step (less against a
+    # compensated background, whose own flow is not zero).
+    assert 1.5 < box.flow[0] < 4.0 and abs(box.flow[1]) < 1.0
+
+
+def test_rect_gaps_and_cost():
+    rects = np.array([[0, 0, 10, 10], [13, 0, 20, 10], [13, 14, 20, 20]], dtype=float)
+    gaps = rect_gaps(rects)
+    np.testing.assert_allclose(gaps[0], [0.0, 3.0, 5.0])
+    flows = np.array([[1.0, 0.0], [1.0, 0.0], [-2.0, 4.0]])
+    rhos = np.array([0.3, 0.3, 0.1])
+    cost = cluster_cost(rects, flows, rhos, ClusteringConfig())
+    np.testing.assert_allclose(cost[0, 2], 0.2 * 5.0 + 0.2 * 5.0 + 0.8 * 0.2)
+    np.testing.assert_allclose(cost, cost.T)
+
+
+def test_far_blobs_with_different_motion_stay_apart():
+    mask = np.zeros((120, 160), np.uint8)
+    mask[10:20, 10:20] = 1
+    mask[10:20, 24:30] = 1  # 4 px away, same motion: one object
+    mask[80:100, 120:150] = 1  # far away: its own object
+    flow = np.zeros(mask.shape, np.float32)
+    rho = np.full(mask.shape, 0.3, np.float32)
+    boxes = detect_objects(mask, rho, flow, flow, ClusteringConfig())
+    assert len(boxes) == 2
+    assert boxes[0].bounds == (120, 80, 150, 100)
+    assert boxes[1].bounds == (10, 10, 30, 20)
+    assert boxes[1].pixel_count == 160
+
+
+def test_empty_mask_gives_no_boxes():
+    mask = np.zeros((60, 80), np.uint8)
+    zeros = np.zeros(mask.shape, np.float32)
+    assert detect_objects(mask, zeros, zeros, zeros, ClusteringConfig()) == []

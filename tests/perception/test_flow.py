@@ -1,0 +1,36 @@
+"""Dense Lucas-Kanade recovers a known shift, and only works inside the foreground box."""
+
+import cv2
+import numpy as np
+
+from legged_catch.perception.flow import FlowConfig, foreground_box, foreground_flow, lucas_kanade
+
+
+def _blob(shape, centre, sigma=6.0):
+    v, u = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
+    return np.exp(-((u - centre[0]) ** 2 + (v - centre[1]) ** 2) / (2 * sigma**2)).astype(np.float32)
+
+
+def test_lucas_kanade_recovers_subpixel_shift():
+    shape = (120, 160)
+    previous = _blob(shape, (80.0, 60.0))
+    current = _blob(shape, (81.5, 59.2))
+    u, v = lucas_kanade(previous, current, FlowConfig())
+    assert abs(u[60, 80] - 1.5) < 0.2
+    assert abs(v[60, 80] + 0.8) < 0.2
+
+
+def test_foreground_flow_is_zero_outside_the_box():
+    shape = (240, 320)
+    previous, current = _blob(shape, (100.0, 100.0)), _blob(shape, (101.0, 100.0))
+    mask = np.zeros(shape, np.uint8)
+    cv2.circle(mask, (100, 100), 8, 1, -1)
+    u, v = foreground_flow(previous, current, mask, FlowConfig())
+    x0, y0, x1, y1 = foreground_box(mask, FlowConfig().roi_std)
+    assert x0 <= 92 and x1 >= 109 and y0 <= 92 and y1 >= 109
+    assert np.all(u[:, x1:] == 0) and np.all(u[:y0] == 0)
+    assert abs(u[100, 100] - 1.0) < 0.15 and abs(v[100, 100]) < 0.15
+
+
+def test_foreground_box_of_empty_mask_is_none():
+    assert foreground_box(np.zeros((10, 10), np.uint8), 2.5) is None
