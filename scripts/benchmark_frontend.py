@@ -1,9 +1,8 @@
 #!/usr/bin/env python3
 """Time the event frontend per update at 640x480 for several event rates and window lengths.
 
-The stream is the analytic test scene (camera rotating over a sharp-edged texture, a ball
-crossing the view), simulated once at the highest rate and thinned at random for the lower
-ones. Each timed step is ``push_events`` of the newest events plus ``update``, on one core
+The stream is the analytic test scene (camera swaying over a sharp-edged texture, a ball
+crossing the view), simulated for each rate with a texture fine enough to produce it. Each timed step is ``push_events`` of the newest events plus ``update``, on one core
 (``cv2.setNumThreads(1)``; run with OMP_NUM_THREADS=1 / OPENBLAS_NUM_THREADS=1 for numpy).
 """
 
@@ -29,65 +28,66 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--windows-ms", type=float, nargs="+", default=[10.0, 35.0], help="event window lengths")
     parser.add_argument("--step-ms", type=float, default=5.0, help="time between updates (200 Hz reference)")
     parser.add_argument("--duration-s", type=float, default=0.25, help="simulated stream length")
-    parser.add_argument("--gyro", type=float, nargs=3, default=[0.3, 0.6, 0.1], help="camera rate (rad/s, camera frame)")
+    parser.add_argument("--gyro", type=float, nargs=3, default=[0.05, 0.12, 0.03], help="camera rate (rad/s, camera frame): body sway")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
     return parser.parse_args()
 
 
 def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float):
-    """Simulate the scene with a contrast threshold that yields about ``rate_ev_s``."""
+    """Simulate the scene with a background texture fine enough to give about ``rate_ev_s``."""
     scene = SyntheticScene(
         camera, duration_s=args.duration_s, gyro_rad_s=tuple(args.gyro),
         ball_p0=(-1.2, -0.2, 2.5), ball_v0=(6.0, 0.5, -1.0), gravity=(0.0, 9.81, 0.0), step_s=5e-4,
     )
     probe = simulate_events(SyntheticScene(**{**scene.__dict__, "duration_s": 0.02}))
-    threshold = scene.contrast_threshold * probe.rate_ev_s / rate_ev_s
-    print(f"simulating {args.duration_s:.2f} s at 640x480, contrast threshold {threshold:.3f} ...", flush=True)
-    return simulate_events(SyntheticScene(**{**scene.__dict__, "contrast_threshold": max(threshold, 0.02)}))
+    frequency = scene.texture_frequency * rate_ev_s / max(probe.rate_ev_s, 1.0)  # edges per radian
+    print(f"simulating {args.duration_s:.2f} s at 640x480, texture frequency {frequency:.0f} /rad ...", flush=True)
+    return simulate_events(SyntheticScene(**{**scene.__dict__, "texture_frequency": frequency}))
 
 
-def time_updates(events, rate_ev_s: float, window_us: int, step_us: int, camera: CameraModel, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-step wall and CPU time (s) of push_events + update for a thinned copy of ``events``.
+def time_updates(events, window_us: int, step_us: int, camera: CameraModel):
+    """Per-step wall and CPU time (s) of push_events + update over ``events``, and the fraction
+    of updates that had a ball track.
 
     CPU time (``time.thread_time``) is the one-core cost even when other processes share the
     machine; wall time includes being descheduled.
     """
-    keep = np.random.default_rng(seed).random(events.t_us.size) < min(1.0, rate_ev_s / events.rate_ev_s)
-    x, y, t, p = events.x[keep], events.y[keep], events.t_us[keep], events.p[keep]
+    x, y, t, p = events.x, events.y, events.t_us, events.p
     frontend = Frontend(FrontendConfig(camera=camera, window_us=window_us))
     frontend.push_pose(0, np.eye(4), np.eye(4))
-    wall, cpu = [], []
+    wall, cpu, detected = [], [], []
     bounds = np.searchsorted(t, np.arange(0, t[-1] + step_us, step_us), side="right")
     for k in range(1, bounds.size):
         t_now = k * step_us
         frontend.push_imu(t_now, events.gyro_rad_s, (0.0, -9.81, 0.0))
         start, start_cpu = time.perf_counter(), time.thread_time()
         frontend.push_events(x[bounds[k - 1] : bounds[k]], y[bounds[k - 1] : bounds[k]], t[bounds[k - 1] : bounds[k]], p[bounds[k - 1] : bounds[k]])
-        frontend.update(t_now)
+        estimate = frontend.update(t_now)
         if t_now >= window_us:  # only full windows
             wall.append(time.perf_counter() - start)
             cpu.append(time.thread_time() - start_cpu)
-    return np.asarray(wall), np.asarray(cpu)
+            detected.append(len(estimate.detections) > 0)
+    return np.asarray(wall), np.asarray(cpu), float(np.mean(detected))
 
 
 def main() -> None:
     args = parse_args()
     cv2.setNumThreads(args.threads)
     camera = CameraModel.dvxplorer_reference()
-    events = make_stream(args, camera, max(args.rates) * 1e6)
-    print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
     rows = []
     for rate in args.rates:
+        events = make_stream(args, camera, rate * 1e6)
+        print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         for window_ms in args.windows_ms:
-            wall, cpu = time_updates(events, rate * 1e6, int(window_ms * 1e3), int(args.step_ms * 1e3), camera, seed=1)
+            wall, cpu, tracked = time_updates(events, int(window_ms * 1e3), int(args.step_ms * 1e3), camera)
             cpu_ms, wall_ms = np.median(cpu) * 1e3, np.median(wall) * 1e3
-            rows.append((rate, window_ms, rate * window_ms * 1e3, cpu_ms, np.percentile(cpu, 90) * 1e3, wall_ms, cpu_ms / window_ms, cpu.size))
+            rows.append((events.rate_ev_s / 1e6, window_ms, events.rate_ev_s * window_ms * 1e-3, cpu_ms, np.percentile(cpu, 90) * 1e3, wall_ms, cpu_ms / window_ms, tracked, cpu.size))
             print(f"  {rate:.1f} Mev/s, {window_ms:.0f} ms window: median CPU {cpu_ms:.2f} ms, wall {wall_ms:.2f} ms", flush=True)
     print()
-    print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p90 ms | wall median ms | CPU median / window | updates |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for rate, window_ms, n_events, cpu_ms, p90_ms, wall_ms, ratio, n in rows:
-        print(f"| {rate:.1f} | {window_ms:.0f} | {n_events:.0f} | {cpu_ms:.2f} | {p90_ms:.2f} | {wall_ms:.2f} | {ratio:.3f} | {n} |")
+    print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p90 ms | wall median ms | CPU median / window | ball tracked | updates |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for rate, window_ms, n_events, cpu_ms, p90_ms, wall_ms, ratio, tracked, n in rows:
+        print(f"| {rate:.1f} | {window_ms:.0f} | {n_events:.0f} | {cpu_ms:.2f} | {p90_ms:.2f} | {wall_ms:.2f} | {ratio:.3f} | {tracked:.0%} | {n} |")
 
 
 if __name__ == "__main__":

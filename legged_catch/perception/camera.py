@@ -66,6 +66,16 @@ class CameraModel:
         v, u = np.mgrid[0 : self.height, 0 : self.width]
         return self.undistort_points(u.ravel(), v.ravel()).astype(np.float32)
 
+    @cached_property
+    def normalised_x(self) -> np.ndarray:
+        """Contiguous x column of :attr:`normalised_lookup` (one gather per event)."""
+        return np.ascontiguousarray(self.normalised_lookup[:, 0])
+
+    @cached_property
+    def normalised_y(self) -> np.ndarray:
+        """Contiguous y column of :attr:`normalised_lookup`."""
+        return np.ascontiguousarray(self.normalised_lookup[:, 1])
+
     def distort_normalised(self, xy: np.ndarray) -> np.ndarray:
         """Distorted pixel coordinates (N, 2) of normalised undistorted coordinates (N, 2)."""
         points = np.column_stack([np.asarray(xy, float).reshape(-1, 2), np.ones(len(xy))])

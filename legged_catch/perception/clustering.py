@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+import sklearn
 from sklearn.cluster import DBSCAN
 
 
@@ -90,7 +91,9 @@ def detect_objects(
     rects += [left, top, left, top]
     xs, ys = xs + left, ys + top
     cost = cluster_cost(rects, flows, rhos, config)
-    cluster_of = DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
+    # Our inputs are validated already; sklearn's per-call checks would cost more than DBSCAN.
+    with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+        cluster_of = DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
     label_to_cluster = np.full(n_labels, -1)
     label_to_cluster[keep] = cluster_of
     pixel_cluster = label_to_cluster[pixel_labels]

@@ -45,8 +45,8 @@ def compensated_pixels(
 
     ``gyro_rad_s`` is the camera's angular rate in the camera frame (x right, y down, z forward).
     """
-    bearing = camera.normalised_lookup[events.y.astype(np.int64) * camera.width + events.x]
-    xn, yn = bearing[:, 0], bearing[:, 1]
+    pixel = events.y.astype(np.intp) * camera.width + events.x
+    xn, yn = camera.normalised_x[pixel], camera.normalised_y[pixel]
     dt = ((t_ref_us - events.t_us) * 1e-6).astype(np.float32)
     ax, ay, az = (np.float32(w) * dt for w in np.asarray(gyro_rad_s, dtype=np.float64))
     # f' = f - a x f with f = (xn, yn, 1) and a = w * dt (first-order rotation).
@@ -81,10 +81,11 @@ def mean_timestamp_image(
     # Read everything back at the events' pixels instead of scanning the image: each occupied
     # pixel appears count times, so weights 1/count give per-pixel (not per-event) averages.
     count_at_event = count[flat]
-    mean_at_event = (sum_t[flat] / count_at_event).astype(np.float32)
+    mean_at_event = sum_t[flat] / count_at_event
     pixel_weight = 1.0 / count_at_event
-    n_occupied = float(pixel_weight.sum())
-    mean_of_image = float(pixel_weight @ mean_at_event) / n_occupied if flat.size else 0.0
+    # Plain ufunc sums, not BLAS: a threaded BLAS dot costs milliseconds on a loaded CPU.
+    mean_of_image = float((pixel_weight * mean_at_event).sum() / pixel_weight.sum()) if flat.size else 0.0
+    mean_at_event = mean_at_event.astype(np.float32)
     duration_s = (t_end_us - t_start_us) * 1e-6
     mean_t = np.zeros(width * height, dtype=np.float32)
     mean_t[flat] = mean_at_event
