@@ -2,8 +2,11 @@
 """Time the event frontend per update at 640x480 for several event rates and window lengths.
 
 The stream is the analytic test scene (camera swaying over a sharp-edged texture, a ball
-crossing the view), simulated for each rate with a texture fine enough to produce it. Each timed step is ``push_events`` of the newest events plus ``update``, on one core
-(``cv2.setNumThreads(1)``; run with OMP_NUM_THREADS=1 / OPENBLAS_NUM_THREADS=1 for numpy).
+crossing the view), simulated for each rate with a texture fine enough to produce it. Each
+timed step is ``push_events`` of the newest events plus ``update`` on one core: OpenCV runs
+with ``cv2.setNumThreads(1)`` and the BLAS / OpenMP pools are limited to one thread before
+numpy loads. CPU time (``time.thread_time``) is reported next to wall time because on a shared
+machine the wall time also counts the time the process waits for a core.
 """
 
 from __future__ import annotations
@@ -39,8 +42,10 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float)
         camera, duration_s=args.duration_s, gyro_rad_s=tuple(args.gyro),
         ball_p0=(-1.2, -0.2, 2.5), ball_v0=(6.0, 0.5, -1.0), gravity=(0.0, 9.81, 0.0), step_s=5e-4,
     )
-    probe = simulate_events(SyntheticScene(**{**scene.__dict__, "duration_s": 0.02}))
-    frequency = scene.texture_frequency * rate_ev_s / max(probe.rate_ev_s, 1.0)  # edges per radian
+    frequency = scene.texture_frequency
+    for _ in range(2):  # the rate grows about linearly with the number of edges per radian
+        probe = simulate_events(SyntheticScene(**{**scene.__dict__, "duration_s": 0.02, "texture_frequency": frequency}))
+        frequency *= rate_ev_s / max(probe.rate_ev_s, 1.0)
     print(f"simulating {args.duration_s:.2f} s at 640x480, texture frequency {frequency:.0f} /rad ...", flush=True)
     return simulate_events(SyntheticScene(**{**scene.__dict__, "texture_frequency": frequency}))
 

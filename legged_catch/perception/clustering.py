@@ -65,52 +65,77 @@ def cluster_cost(rects: np.ndarray, flows: np.ndarray, rhos: np.ndarray, config:
     return config.weight_position * rect_gaps(rects) + config.weight_flow * flow_diff + config.weight_rho * rho_diff
 
 
+@dataclass(frozen=True)
+class Components:
+    """The connected blobs of a mask (largest ``max_components`` only) and their pixels."""
+
+    rects: np.ndarray  # (K, 4) x0, y0, x1, y1 (end exclusive), image coordinates
+    flows: np.ndarray  # (K, 2) mean flow
+    rhos: np.ndarray  # (K,) mean rho
+    sizes: np.ndarray  # (K,) pixel counts
+    pixel_xy: np.ndarray  # (P, 2) image coordinates of the kept pixels
+    pixel_component: np.ndarray  # (P,) index into the K components
+
+
+def find_components(mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, max_components: int) -> Components | None:
+    """Label ``mask`` (8-connected) on the crop that holds its foreground; None when empty."""
+    left, top, width, height = cv2.boundingRect(mask)
+    if width == 0 or height == 0:
+        return None
+    crop = (slice(top, top + height), slice(left, left + width))
+    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(mask[crop], connectivity=8)
+    ys, xs = np.nonzero(mask[crop])
+    keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
+    label_to_component = np.full(n_labels, -1)
+    label_to_component[keep] = np.arange(keep.size)
+    component = label_to_component[labels[ys, xs]]
+    kept = component >= 0
+    ys, xs, component = ys[kept], xs[kept], component[kept]
+    sizes = np.bincount(component, minlength=keep.size).astype(float)
+
+    def component_mean(image: np.ndarray) -> np.ndarray:
+        return np.bincount(component, weights=image[crop][ys, xs], minlength=keep.size) / sizes
+
+    x0, y0 = stats[keep, cv2.CC_STAT_LEFT] + left, stats[keep, cv2.CC_STAT_TOP] + top
+    rects = np.column_stack([x0, y0, x0 + stats[keep, cv2.CC_STAT_WIDTH], y0 + stats[keep, cv2.CC_STAT_HEIGHT]]).astype(float)
+    return Components(
+        rects=rects, flows=np.column_stack([component_mean(flow_u), component_mean(flow_v)]), rhos=component_mean(rho),
+        sizes=sizes, pixel_xy=np.column_stack([xs + left, ys + top]), pixel_component=component,
+    )
+
+
+def cluster_components(components: Components, config: ClusteringConfig) -> np.ndarray:
+    """DBSCAN label (-1 = noise) of each component under the paper's cost."""
+    cost = cluster_cost(components.rects, components.flows, components.rhos, config)
+    # Inputs are validated already; sklearn's per-call checks would cost more than DBSCAN itself.
+    with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+        return DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
+
+
+def _box(components: Components, members: np.ndarray) -> ObjectBox:
+    """Rotated rect and mean motion of the components flagged in ``members``."""
+    points = components.pixel_xy[members[components.pixel_component]].astype(np.float32)
+    (cu, cv), (w, h), angle = cv2.minAreaRect(points)
+    weights = components.sizes[members]
+    rects = components.rects[members]
+    return ObjectBox(
+        center=(float(cu), float(cv)),
+        size=(float(w) + 1.0, float(h) + 1.0),  # pixel centres -> pixel extents
+        angle_deg=float(angle),
+        pixel_count=int(points.shape[0]),
+        flow=tuple(float(f) for f in np.average(components.flows[members], axis=0, weights=weights)),
+        rho=float(np.average(components.rhos[members], weights=weights)),
+        bounds=(int(rects[:, 0].min()), int(rects[:, 1].min()), int(rects[:, 2].max()), int(rects[:, 3].max())),
+    )
+
+
 def detect_objects(
     mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, config: ClusteringConfig
 ) -> list[ObjectBox]:
     """Cluster the blobs of ``mask`` and return their boxes, largest rotated rect first."""
-    left, top, width, height = cv2.boundingRect(mask)  # work on the crop that holds the foreground
-    if width == 0 or height == 0:
+    components = find_components(mask, rho, flow_u, flow_v, config.max_components)
+    if components is None:
         return []
-    crop = (slice(top, top + height), slice(left, left + width))
-    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(mask[crop], connectivity=8)
-    ys, xs = np.nonzero(mask[crop])
-    pixel_labels = labels[ys, xs]
-    rho, flow_u, flow_v = rho[crop], flow_u[crop], flow_v[crop]
-    areas = stats[1:, cv2.CC_STAT_AREA]
-    keep = np.argsort(areas)[::-1][: config.max_components] + 1  # label ids, background is 0
-    counts = np.bincount(pixel_labels, minlength=n_labels).astype(float)
-
-    def mean_of(image: np.ndarray) -> np.ndarray:
-        return np.bincount(pixel_labels, weights=image[ys, xs], minlength=n_labels) / np.maximum(counts, 1)
-
-    flows = np.column_stack([mean_of(flow_u), mean_of(flow_v)])[keep]
-    rhos = mean_of(rho)[keep]
-    x0, y0 = stats[keep, cv2.CC_STAT_LEFT], stats[keep, cv2.CC_STAT_TOP]
-    rects = np.column_stack([x0, y0, x0 + stats[keep, cv2.CC_STAT_WIDTH], y0 + stats[keep, cv2.CC_STAT_HEIGHT]]).astype(float)
-    rects += [left, top, left, top]
-    xs, ys = xs + left, ys + top
-    cost = cluster_cost(rects, flows, rhos, config)
-    # Our inputs are validated already; sklearn's per-call checks would cost more than DBSCAN.
-    with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-        cluster_of = DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
-    label_to_cluster = np.full(n_labels, -1)
-    label_to_cluster[keep] = cluster_of
-    pixel_cluster = label_to_cluster[pixel_labels]
-    boxes = []
-    for cluster in np.unique(cluster_of[cluster_of >= 0]):
-        members = cluster_of == cluster
-        in_cluster = pixel_cluster == cluster
-        points = np.column_stack([xs[in_cluster], ys[in_cluster]]).astype(np.float32)
-        (cu, cv), (w, h), angle = cv2.minAreaRect(points)
-        weights = counts[keep][members]
-        boxes.append(ObjectBox(
-            center=(float(cu), float(cv)),
-            size=(float(w) + 1.0, float(h) + 1.0),  # pixel centres -> pixel extents
-            angle_deg=float(angle),
-            pixel_count=int(in_cluster.sum()),
-            flow=tuple(float(f) for f in np.average(flows[members], axis=0, weights=weights)),
-            rho=float(np.average(rhos[members], weights=weights)),
-            bounds=(int(rects[members, 0].min()), int(rects[members, 1].min()), int(rects[members, 2].max()), int(rects[members, 3].max())),
-        ))
+    labels = cluster_components(components, config)
+    boxes = [_box(components, labels == cluster) for cluster in np.unique(labels[labels >= 0])]
     return sorted(boxes, key=lambda b: b.size[0] * b.size[1], reverse=True)
