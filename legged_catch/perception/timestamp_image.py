@@ -45,15 +45,34 @@ def compensated_pixels(
 
     ``gyro_rad_s`` is the camera's angular rate in the camera frame (x right, y down, z forward).
     """
-    pixel = events.y.astype(np.intp) * camera.width + events.x
+    pixel = events.y.astype(np.intp)
+    pixel *= camera.width
+    pixel += events.x
     xn, yn = camera.normalised_x[pixel], camera.normalised_y[pixel]
-    dt = ((t_ref_us - events.t_us) * 1e-6).astype(np.float32)
-    ax, ay, az = (np.float32(w) * dt for w in np.asarray(gyro_rad_s, dtype=np.float64))
-    # f' = f - a x f with f = (xn, yn, 1) and a = w * dt (first-order rotation).
-    fx = xn - (ay - az * yn)
-    fy = yn - (az * xn - ax)
-    fz = 1.0 - (ax * yn - ay * xn)
-    return camera.fx * fx / fz + camera.cx, camera.fy * fy / fz + camera.cy
+    dt = (t_ref_us - events.t_us).astype(np.float32)
+    dt *= np.float32(1e-6)
+    wx, wy, wz = (np.float32(w) for w in np.asarray(gyro_rad_s, dtype=np.float64))
+    # f' = f - (w dt) x f for f = (xn, yn, 1), first order in the rotation; in place, because
+    # at millions of events per second the temporaries cost more than the arithmetic.
+    fz = xn * wy
+    fz -= yn * wx
+    fz *= dt
+    fz += 1.0  # 1 - dt (wx yn - wy xn)
+    fx = yn * wz
+    fx -= wy
+    fx *= dt
+    fx += xn  # xn - dt (wy - wz yn)
+    fy = xn * wz
+    fy -= wx
+    fy *= -dt
+    fy += yn  # yn - dt (wz xn - wx)
+    np.divide(fx, fz, out=fx)
+    np.divide(fy, fz, out=fy)
+    fx *= np.float32(camera.fx)
+    fx += np.float32(camera.cx)
+    fy *= np.float32(camera.fy)
+    fy += np.float32(camera.cy)
+    return fx, fy
 
 
 def mean_timestamp_image(

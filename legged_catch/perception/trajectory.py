@@ -10,7 +10,7 @@ final least-squares refit uses the inliers of the *best* hypothesis (paper Sec. 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -41,6 +41,9 @@ class RansacConfig:
     max_iterations: int = 100
     batch_size: int = 16  # hypotheses scored together (vectorised) between adaptive-count updates
     seed: int = 0
+    # "euclidean": the paper's refit; "lambda": weight the refit with the inlier metric too, so
+    # that the noisy monocular depth counts less than the bearing (and gravity's curvature).
+    refit_metric: Literal["euclidean", "lambda"] = "euclidean"
 
 
 def required_iterations(inlier_ratio: float, confidence: float, max_iterations: int) -> int:
@@ -70,11 +73,32 @@ def _pair_solutions(tau: np.ndarray, points: np.ndarray, i: np.ndarray, j: np.nd
     return p0, v0
 
 
-def least_squares_parabola(tau: np.ndarray, points: np.ndarray, gravity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Closed-form (p0, v0) minimising the squared distance to ``points`` at times ``tau`` (s)."""
-    design = np.column_stack([np.ones_like(tau), tau])
-    solution, *_ = np.linalg.lstsq(design, points - 0.5 * gravity * tau[:, None] ** 2, rcond=None)
-    return solution[0], solution[1]
+def least_squares_parabola(
+    tau: np.ndarray, points: np.ndarray, gravity: np.ndarray, metrics: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form (p0, v0) minimising the squared residuals of ``points`` at times ``tau`` (s).
+
+    ``metrics`` (N, 3, 3) weights each residual as r^T M r (the inlier metric Lambda); None is
+    the plain Euclidean fit of the paper.
+    """
+    targets = points - 0.5 * gravity * tau[:, None] ** 2  # = p0 + v0 tau
+    if metrics is None:
+        design = np.column_stack([np.ones_like(tau), tau])
+        solution, *_ = np.linalg.lstsq(design, targets, rcond=None)
+        return solution[0], solution[1]
+    # Normal equations of sum_j (q_j - p0 - v0 t_j)^T M_j (q_j - p0 - v0 t_j) in (p0, v0).
+    t = tau[:, None, None]
+    normal = np.block([[metrics.sum(0), (t * metrics).sum(0)], [(t * metrics).sum(0), (t**2 * metrics).sum(0)]])
+    weighted = np.einsum("nij,nj->ni", metrics, targets)
+    rhs = np.concatenate([weighted.sum(0), (tau[:, None] * weighted).sum(0)])
+    solution = np.linalg.solve(normal, rhs)
+    return solution[:3], solution[3:]
+
+
+def inlier_metrics(rotations_wc: np.ndarray, config: "RansacConfig") -> np.ndarray:
+    """Lambda = R_WC diag(s_xy^2, s_xy^2, s_z^2)^-1 R_WC^T for each camera rotation (N, 3, 3)."""
+    inverse_variances = 1.0 / np.array([config.sigma_xy2, config.sigma_xy2, config.sigma_z2])
+    return np.einsum("nij,j,nkj->nik", rotations_wc, inverse_variances, rotations_wc)
 
 
 def fit_trajectory(
@@ -117,5 +141,6 @@ def fit_trajectory(
             needed = required_iterations(best_count / n, config.confidence, config.max_iterations)
     if best_count < 2 or np.unique(tau[best_mask]).size < 2:
         return None, best_mask
-    p0, v0 = least_squares_parabola(tau[best_mask], points[best_mask], gravity)
+    metrics = inlier_metrics(rotations_wc[best_mask], config) if config.refit_metric == "lambda" else None
+    p0, v0 = least_squares_parabola(tau[best_mask], points[best_mask], gravity, metrics)
     return Trajectory(p0=p0, v0=v0, t0_us=t0_us), best_mask

@@ -90,3 +90,24 @@ def test_too_few_points_give_no_trajectory():
     assert trajectory is None
     with pytest.raises(ValueError, match="rotations"):
         fit_trajectory(np.arange(3), np.zeros((3, 3)), rotations, RansacConfig(), np.random.default_rng(0))
+
+
+def test_weighted_refit_matches_euclidean_for_identity_metric_and_is_exact():
+    tau = np.linspace(0.0, 0.3, 9)
+    rng = np.random.default_rng(4)
+    points = Trajectory(P0, V0, 0).position(tau * 1e6) + rng.normal(scale=0.05, size=(9, 3))
+    gravity = np.asarray(GRAVITY_WORLD_M_S2)
+    identity = np.repeat(np.eye(3)[None], 9, axis=0)
+    for got, want in zip(least_squares_parabola(tau, points, gravity, identity), least_squares_parabola(tau, points, gravity)):
+        np.testing.assert_allclose(got, want, atol=1e-9)
+    clean = Trajectory(P0, V0, 0).position(tau * 1e6)
+    p0, v0 = least_squares_parabola(tau, clean, gravity, np.repeat(np.diag([1.0, 1.0, 0.2])[None], 9, axis=0))
+    np.testing.assert_allclose(p0, P0, atol=1e-9)
+    np.testing.assert_allclose(v0, V0, atol=1e-9)
+
+
+def test_lambda_refit_option_runs_through_ransac():
+    t_us, points, rotations, _ = _noisy_throw(5)
+    trajectory, _ = fit_trajectory(t_us, points, rotations, RansacConfig(refit_metric="lambda"), np.random.default_rng(5))
+    np.testing.assert_allclose(trajectory.p0, P0, atol=0.1)
+    np.testing.assert_allclose(trajectory.v0, V0, atol=0.6)
