@@ -43,9 +43,9 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float)
         ball_p0=(-1.2, -0.2, 2.5), ball_v0=(6.0, 0.5, -1.0), gravity=(0.0, 9.81, 0.0), step_s=5e-4,
     )
     frequency = scene.texture_frequency
-    for _ in range(2):  # the rate grows about linearly with the number of edges per radian
-        probe = simulate_events(SyntheticScene(**{**scene.__dict__, "duration_s": 0.02, "texture_frequency": frequency}))
-        frequency *= rate_ev_s / max(probe.rate_ev_s, 1.0)
+    for _ in range(3):  # the rate grows roughly linearly with the number of edges per radian
+        probe = simulate_events(SyntheticScene(**{**scene.__dict__, "duration_s": 0.05, "texture_frequency": frequency}))
+        frequency *= np.sqrt(rate_ev_s / max(probe.rate_ev_s, 1.0))  # damped: the ball adds a floor
     print(f"simulating {args.duration_s:.2f} s at 640x480, texture frequency {frequency:.0f} /rad ...", flush=True)
     return simulate_events(SyntheticScene(**{**scene.__dict__, "texture_frequency": frequency}))
 

@@ -7,7 +7,7 @@ from legged_catch.perception.clustering import ClusteringConfig, cluster_cost, d
 from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.timestamp_image import mean_timestamp_image
-from tests.perception.conftest import TEST_CAMERA, WINDOW_US, window
+from tests.perception.scenes import TEST_CAMERA, WINDOW_US, window
 
 STEP_US = 5_000
 

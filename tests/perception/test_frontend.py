@@ -6,7 +6,7 @@ import pytest
 from legged_catch.perception import Frontend, FrontendConfig
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.synthetic import SyntheticScene, simulate_events
-from tests.perception.conftest import ROTATION_RAD_S, TEST_CAMERA
+from tests.perception.scenes import ROTATION_RAD_S, TEST_CAMERA
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 # Camera looking along world +y (to the robot's left), world z up: columns are the camera axes.

@@ -4,7 +4,7 @@ import numpy as np
 
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.timestamp_image import mean_timestamp_image
-from tests.perception.conftest import TEST_CAMERA, WINDOW_US, window
+from tests.perception.scenes import TEST_CAMERA, WINDOW_US, window
 
 
 def _background_rho(events, gyro, t_end_us):
