@@ -106,6 +106,8 @@ def find_components(mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_
 
 def cluster_components(components: Components, config: ClusteringConfig) -> np.ndarray:
     """DBSCAN label (-1 = noise) of each component under the paper's cost."""
+    if components.sizes.size == 1:  # the common case of the ball alone: DBSCAN's answer is known
+        return np.array([0 if config.min_samples <= 1 else -1])
     cost = cluster_cost(components.rects, components.flows, components.rhos, config)
     # Inputs are validated already; sklearn's per-call checks would cost more than DBSCAN itself.
     with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):

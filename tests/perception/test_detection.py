@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from legged_catch.perception.clustering import ClusteringConfig, cluster_cost, detect_objects, rect_gaps
+from legged_catch.perception.clustering import (
+    ClusteringConfig,
+    cluster_components,
+    cluster_cost,
+    detect_objects,
+    find_components,
+    rect_gaps,
+)
 from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.timestamp_image import mean_timestamp_image
@@ -70,3 +77,12 @@ def test_empty_mask_gives_no_boxes():
     mask = np.zeros((60, 80), np.uint8)
     zeros = np.zeros(mask.shape, np.float32)
     assert detect_objects(mask, zeros, zeros, zeros, ClusteringConfig()) == []
+
+
+def test_single_component_matches_dbscan():
+    mask = np.zeros((40, 40), np.uint8)
+    mask[5:15, 5:15] = 1
+    zeros = np.zeros(mask.shape, np.float32)
+    components = find_components(mask, zeros, zeros, zeros, max_components=64)
+    assert cluster_components(components, ClusteringConfig()).tolist() == [0]
+    assert cluster_components(components, ClusteringConfig(min_samples=2)).tolist() == [-1]
