@@ -13,7 +13,7 @@ import numpy as np
 
 from legged_catch.eventsim.camera import PixelRays
 from legged_catch.eventsim.scene import Scene
-from legged_catch.eventsim.textures import sample_texture
+from legged_catch.eventsim.textures import TexturePyramid, sample_texture
 
 PixelRect = tuple[int, int, int, int]  # (u0, v0, u1, v1), end exclusive
 _NEAR = 1e-3  # m; corners closer than this to the image plane disable culling
@@ -52,6 +52,9 @@ class Renderer:
         self.scene = scene
         self.rays = rays
         self.full_rect: PixelRect = (0, 0, rays.config.width, rays.config.height)
+        self._pyramid = TexturePyramid(scene.texture)
+        # Side of one pixel's footprint, in texels, per metre of distance on a face seen head-on.
+        self._texels_per_pixel_per_metre = np.float32(1.0 / (min(rays.config.fx, rays.config.fy) * scene.config.texel_size))
         surfaces = scene.surfaces
         self._offset_u = np.array([s.offset_texels[0] for s in surfaces], dtype=np.float32)
         self._offset_v = np.array([s.offset_texels[1] for s in surfaces], dtype=np.float32)
@@ -152,7 +155,10 @@ class Renderer:
         v = np.where(axis == 2, points[1], points[2])
         texel = np.float32(1.0 / self.scene.config.texel_size)
         surface = hits.surface
-        albedo = sample_texture(self.scene.texture, u * texel + self._offset_u[surface], v * texel + self._offset_v[surface])
+        # A face tilted away by angle a stretches the footprint by 1/cos(a) along one direction.
+        facing = np.abs(np.where(axis == 0, directions[0], np.where(axis == 1, directions[1], directions[2])))
+        footprint = hits.distance * self._texels_per_pixel_per_metre / np.sqrt(np.maximum(facing, np.float32(1e-3)))
+        albedo = self._pyramid.sample(u * texel + self._offset_u[surface], v * texel + self._offset_v[surface], footprint)
         albedo = self._albedo_mean[surface] + self._albedo_contrast[surface] * (albedo - np.float32(0.5))
         return np.clip(albedo, 0, 1) * self._face_shade[hits.face]
 

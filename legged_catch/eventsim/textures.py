@@ -76,3 +76,29 @@ def sample_texture(texture: np.ndarray, u_texels: np.ndarray, v_texels: np.ndarr
         maps.append(flat.reshape(-1, width))
     values = cv2.remap(texture, maps[0], maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
     return values.ravel()[:count].reshape(shape)
+
+
+class TexturePyramid:
+    """Mip-map of a tiling texture: a lookup blends the two levels nearest to the pixel footprint,
+    so a surface far away or seen at a grazing angle is averaged like a real pixel averages it
+    (instead of aliasing into flicker that would fire spurious events)."""
+
+    def __init__(self, texture: np.ndarray, levels: int = 6):
+        self.levels = [texture]
+        for _ in range(levels - 1):
+            previous = self.levels[-1]
+            if min(previous.shape) < 8:
+                break
+            self.levels.append(cv2.resize(previous, (previous.shape[1] // 2, previous.shape[0] // 2), interpolation=cv2.INTER_AREA))
+
+    def sample(self, u_texels: np.ndarray, v_texels: np.ndarray, footprint_texels: np.ndarray) -> np.ndarray:
+        """Albedo at level-0 texel coordinates for pixels covering ``footprint_texels`` texels each."""
+        level = np.clip(np.log2(np.maximum(footprint_texels, 1.0)), 0, len(self.levels) - 1).astype(np.float32)
+        result = np.zeros(np.shape(u_texels), dtype=np.float32)
+        for index in range(int(np.floor(level.min())), int(np.ceil(level.max())) + 1):
+            weight = np.maximum(np.float32(1.0) - np.abs(level - np.float32(index)), 0)
+            if not weight.any():
+                continue
+            scale = np.float32(0.5**index)
+            result += weight * sample_texture(self.levels[index], u_texels * scale, v_texels * scale)
+        return result
