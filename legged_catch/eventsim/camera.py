@@ -31,7 +31,7 @@ class CameraConfig:
     cy: float = 228.07
     dist: tuple[float, float, float, float, float] = (-0.4566, 0.5762, -0.0022, -0.0015, 0.0)
     position_in_base: tuple[float, float, float] = (0.42, 0.0, 0.05)
-    pitch_up_deg: float = 10.0
+    pitch_up_deg: float = 20.0  # assumption: tilted up so balls at net height stay in view longer
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):

@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""Vision evaluation (paper Table II): run the event frontend on simulated throws per grid cell.
+
+Cells: aim deviation from the net centre < 0.4 / < 0.6 m x release speed < 9 / < 15 m/s (speeds
+from 5 m/s). A throw succeeds when its last impact estimate before the ball reaches the catching
+plane lies within the net radius (0.15 m) of the truth. Throws are simulated on the fly (seeded)
+or read from --data (npz files written by simulate_throws.py, binned by their speed and aim).
+
+Example: PYTHONPATH=$PWD python scripts/evaluate_vision.py --throws-per-cell 10 --seed 0 --json outputs/vision.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from legged_catch.eventsim.recording import Recording
+from legged_catch.eventsim.replay import ReplayResult, replay
+from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
+from legged_catch.perception import CameraModel, Frontend, FrontendConfig
+
+MIN_SPEED = 5.0
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One cell of the paper's vision table and its published success rate."""
+
+    deviation_max: float
+    speed_max: float
+    paper_success: float
+
+
+PAPER_TABLE = (Cell(0.4, 9.0, 0.933), Cell(0.4, 15.0, 0.889), Cell(0.6, 9.0, 0.737), Cell(0.6, 15.0, 0.503))
+
+
+def parse_args() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--throws-per-cell", type=int, default=2, help="simulated throws per grid cell")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first throw")
+    parser.add_argument("--data", type=Path, default=None, help="evaluate these recordings instead of simulating")
+    parser.add_argument("--rate-hz", type=float, default=100.0, help="frontend update rate (paper: 100 Hz)")
+    parser.add_argument("--json", type=Path, default=None, help="write per-throw results and the table here")
+    return parser.parse_args()
+
+
+def frontend_for(recording: Recording) -> Frontend:
+    width, height = (int(v) for v in recording.camera_size)
+    camera = CameraModel(width, height, *(float(v) for v in recording.camera_intrinsics), dist=tuple(float(v) for v in recording.camera_distortion))
+    return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter)))
+
+
+def simulated_recordings(cells, per_cell: int, seed: int):
+    """Yield (cell index, recording) for per_cell fresh throws in each cell."""
+    base = SimulationConfig()
+    for index, cell in enumerate(cells):
+        config = replace(base, throw=replace(base.throw, speed_range=(MIN_SPEED, cell.speed_max), deviation_max=cell.deviation_max))
+        for offset in range(per_cell):
+            recording, _ = simulate_throw(config, seed + index * per_cell + offset)
+            yield [index], recording
+
+
+def stored_recordings(folder: Path, cells):
+    """Yield (indices of every cell the throw falls into, recording) for the npz files in ``folder``."""
+    paths = sorted(folder.glob("*.npz"))
+    if not paths:
+        raise SystemExit(f"no .npz recordings in {folder}")
+    for path in paths:
+        recording = Recording.load(path)
+        inside = [i for i, c in enumerate(cells) if float(recording.speed) < c.speed_max and float(recording.aim_deviation) < c.deviation_max]
+        yield inside, recording
+
+
+def summarise(results: list[ReplayResult]) -> dict:
+    finals = np.array([r.final_error for r in results])
+    finite = finals[np.isfinite(finals)]
+    delays = np.array([r.first_estimate_delay_s for r in results])
+    fractions = np.array([r.estimate_success_fraction for r in results])
+    processing = np.concatenate([r.processing_s for r in results]) if results else np.zeros(0)
+    return {
+        "throws": len(results),
+        "success": float(np.mean(finals < 0.15)) if results else float("nan"),
+        "no_estimate": int(np.sum(~np.isfinite(finals))),
+        "mean_final_error_m": float(finite.mean()) if finite.size else float("nan"),
+        "median_final_error_m": float(np.median(finite)) if finite.size else float("nan"),
+        "estimate_success_fraction": float(np.nanmean(fractions)) if np.isfinite(fractions).any() else float("nan"),
+        "first_estimate_delay_s": float(np.nanmean(delays)) if np.isfinite(delays).any() else float("nan"),
+        "processing_ms_mean": float(processing.mean() * 1e3) if processing.size else float("nan"),
+        "processing_ms_p95": float(np.percentile(processing, 95) * 1e3) if processing.size else float("nan"),
+    }
+
+
+def main() -> None:
+    args = parse_args()
+    if args.throws_per_cell < 1:
+        raise SystemExit("--throws-per-cell must be at least 1")
+    cells = PAPER_TABLE
+    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed)
+    total = None if args.data else len(cells) * args.throws_per_cell
+    per_cell: list[list[ReplayResult]] = [[] for _ in cells]
+    rows = []
+    simulate_s = frontend_s = 0.0
+    tic = time.perf_counter()
+    for indices, recording in tqdm(source, total=total, desc="throws", unit="throw"):
+        simulate_s += time.perf_counter() - tic
+        tic = time.perf_counter()
+        result = replay(recording, frontend_for(recording), args.rate_hz)
+        frontend_s += time.perf_counter() - tic
+        for index in indices:
+            per_cell[index].append(result)
+        rows.append(
+            {
+                "seed": int(recording.seed),
+                "cells": indices,
+                "speed_m_s": float(recording.speed),
+                "aim_deviation_m": float(recording.aim_deviation),
+                "crossing_deviation_m": recording.crossing_deviation,
+                "final_error_m": result.final_error,
+                "success": result.success,
+                "first_estimate_delay_s": result.first_estimate_delay_s,
+                "estimate_success_fraction": result.estimate_success_fraction,
+            }
+        )
+        tic = time.perf_counter()
+    summaries = [summarise(results) for results in per_cell]
+    overall = summarise([result for results in per_cell for result in results])
+
+    print("\nVision success (final impact estimate within 0.15 m), ours vs paper Table II")
+    print(f"{'deviation':>10} | {'speed < 9 m/s':>22} | {'speed < 15 m/s':>22}")
+    for deviation in (0.4, 0.6):
+        cells_in_row = [(c, s) for c, s in zip(cells, summaries) if c.deviation_max == deviation]
+        text = " | ".join(f"{100 * s['success']:5.1f} % (paper {100 * c.paper_success:4.1f} %) n={s['throws']:<3}" for c, s in cells_in_row)
+        print(f"{'< ' + str(deviation) + ' m':>10} | {text}")
+    print(f"\n{'cell':>14} {'mean err m':>10} {'median m':>9} {'none':>5} {'est ok %':>9} {'first est s':>11} {'fe ms':>6} {'p95 ms':>7}")
+    for cell, s in zip(cells, summaries):
+        label = f"<{cell.deviation_max} m,<{cell.speed_max:g}"
+        print(
+            f"{label:>14} {s['mean_final_error_m']:>10.3f} {s['median_final_error_m']:>9.3f} {s['no_estimate']:>5} {100 * s['estimate_success_fraction']:>9.1f}"
+            f" {s['first_estimate_delay_s']:>11.3f} {s['processing_ms_mean']:>6.1f} {s['processing_ms_p95']:>7.1f}"
+        )
+    print(f"simulation {simulate_s:.0f} s, frontend replay {frontend_s:.0f} s ({len(rows)} throws)")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz}
+        args.json.write_text(json.dumps(payload, indent=1))
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
