@@ -47,6 +47,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--data", type=Path, default=None, help="evaluate these recordings instead of simulating")
     parser.add_argument("--rate-hz", type=float, default=100.0, help="frontend update rate (paper: 100 Hz)")
     parser.add_argument("--json", type=Path, default=None, help="write per-throw results and the table here")
+    parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
     return parser.parse_args()
 
 
@@ -56,9 +57,10 @@ def frontend_for(recording: Recording) -> Frontend:
     return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter)))
 
 
-def simulated_recordings(cells, per_cell: int, seed: int):
+def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float):
     """Yield (cell index, recording) for per_cell fresh throws in each cell."""
     base = SimulationConfig()
+    base = replace(base, ego_motion=base.ego_motion.scaled(ego_motion_scale))
     for index, cell in enumerate(cells):
         config = replace(base, throw=replace(base.throw, speed_range=(MIN_SPEED, cell.speed_max), deviation_max=cell.deviation_max))
         for offset in range(per_cell):
@@ -101,7 +103,7 @@ def main() -> None:
     if args.throws_per_cell < 1:
         raise SystemExit("--throws-per-cell must be at least 1")
     cells = PAPER_TABLE
-    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed)
+    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, args.ego_motion_scale)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
     rows = []
@@ -147,7 +149,7 @@ def main() -> None:
     print(f"simulation {simulate_s:.0f} s, frontend replay {frontend_s:.0f} s ({len(rows)} throws)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz}
+        payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz, "ego_motion_scale": args.ego_motion_scale, "seed": args.seed}
         args.json.write_text(json.dumps(payload, indent=1))
         print(f"wrote {args.json}")
 

@@ -6,7 +6,7 @@ poses logged from the MuJoCo sim); this module gives the default, a sum of sinus
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -36,17 +36,25 @@ class OscillationConfig:
 
 @dataclass(frozen=True)
 class ScriptedEgoMotionConfig:
-    """A standing quadruped's body motion: a few degrees of rotation, 1-2 cm of bob and sway."""
+    """A standing quadruped under its balance controller: about a degree of rotation (peak
+    rate about 0.2 rad/s) and a centimetre of bob and sway. Assumed values (the paper gives
+    none); ``scaled`` makes harder variants."""
 
     base_height: float = 0.55  # m; the sole is about 0.55 m below the base (REFERENCE 3)
-    yaw_deg: OscillationConfig = OscillationConfig(3.0, 0.7)
-    pitch_deg: OscillationConfig = OscillationConfig(2.0, 1.9)
-    roll_deg: OscillationConfig = OscillationConfig(1.5, 1.3)
-    bob_m: OscillationConfig = OscillationConfig(0.015, 2.0)
-    sway_m: OscillationConfig = OscillationConfig(0.01, 0.9)
+    yaw_deg: OscillationConfig = OscillationConfig(1.5, 0.6)
+    pitch_deg: OscillationConfig = OscillationConfig(1.0, 1.5)
+    roll_deg: OscillationConfig = OscillationConfig(1.0, 1.1)
+    bob_m: OscillationConfig = OscillationConfig(0.008, 2.0)
+    sway_m: OscillationConfig = OscillationConfig(0.005, 0.9)
 
     def __post_init__(self) -> None:
         require_positive("ego-motion base_height", self.base_height)
+
+    def scaled(self, factor: float) -> "ScriptedEgoMotionConfig":
+        """The same motion with every amplitude multiplied by ``factor`` (0: a still robot)."""
+        require_non_negative("ego-motion scale factor", factor)
+        names = ("yaw_deg", "pitch_deg", "roll_deg", "bob_m", "sway_m")
+        return replace(self, **{name: replace(getattr(self, name), amplitude=getattr(self, name).amplitude * factor) for name in names})
 
 
 class ScriptedEgoMotion:
