@@ -60,9 +60,8 @@ class EventModel:
         self.width, self.height = width, height
         self._rng = rng
         shape = (height, width)
-        spread = lambda mean: np.maximum(rng.normal(mean, config.threshold_std, shape), config.min_threshold)
-        self.threshold_pos = spread(config.contrast_threshold_pos)
-        self.threshold_neg = spread(config.contrast_threshold_neg)
+        self.threshold_pos = np.maximum(rng.normal(config.contrast_threshold_pos, config.threshold_std, shape), config.min_threshold)
+        self.threshold_neg = np.maximum(rng.normal(config.contrast_threshold_neg, config.threshold_std, shape), config.min_threshold)
         self._reference = np.zeros(shape)
         self._last_log = np.zeros(shape)
         self._last_time = np.zeros(shape)

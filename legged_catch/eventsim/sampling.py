@@ -14,7 +14,7 @@ import numpy as np
 from legged_catch.eventsim.camera import PixelRays
 from legged_catch.eventsim.validation import require_positive
 
-_PROBE_STEP = 1e-4  # s between the two poses used to measure image motion
+PROBE_STEP = 1e-4  # s between the two poses used to measure image motion
 
 
 @dataclass(frozen=True)
@@ -54,8 +54,8 @@ class SampleIntervals:
 
         A rotation w moves a pixel by at most f w (1 + r^2); a translation v by f v / Z."""
         relative = np.linalg.inv(T_now) @ T_later
-        angle = np.arccos(np.clip((np.trace(relative[:3, :3]) - 1) / 2, -1, 1)) / _PROBE_STEP
-        speed = np.linalg.norm(relative[:3, 3]) / _PROBE_STEP
+        angle = np.arccos(np.clip((np.trace(relative[:3, :3]) - 1) / 2, -1, 1)) / PROBE_STEP
+        speed = np.linalg.norm(relative[:3, 3]) / PROBE_STEP
         flow = self._focal * (angle * (1 + self.rays.max_normalized_radius_sq) + speed / max(nearest_depth, 0.05))
         return self._interval(flow)
 
@@ -68,6 +68,6 @@ class SampleIntervals:
             return self.config.max_interval_s
         now = points_now_camera[in_front, :2] / depth_now[in_front, None]
         later = points_later_camera[in_front, :2] / depth_later[in_front, None]
-        motion = np.linalg.norm(later - now, axis=1).max() / _PROBE_STEP
+        motion = np.linalg.norm(later - now, axis=1).max() / PROBE_STEP
         spin = surface_speed / depth_now[in_front].min()
         return self._interval(self._focal * (motion + spin))

@@ -18,7 +18,7 @@ from legged_catch.eventsim.ground_truth import impact_on_plane, impact_point_in_
 from legged_catch.eventsim.imu import ImuConfig, simulate_imu
 from legged_catch.eventsim.recording import FORMAT_VERSION, Recording
 from legged_catch.eventsim.renderer import BallState, PixelRect, Renderer
-from legged_catch.eventsim.sampling import SampleIntervals, SamplingConfig, _PROBE_STEP
+from legged_catch.eventsim.sampling import SampleIntervals, SamplingConfig, PROBE_STEP
 from legged_catch.eventsim.scene import Scene, SceneConfig
 from legged_catch.eventsim.throw import AimedThrow, BallisticThrow, ThrowConfig, sample_throw
 from legged_catch.eventsim.validation import require_non_negative, require_positive
@@ -86,14 +86,14 @@ class EventRenderLoop:
 
     def _ball_interval(self, time: float) -> float:
         radius = self.renderer.scene.config.ball_radius
-        poses = self.camera_pose(np.array([time, time + _PROBE_STEP]))
+        poses = self.camera_pose(np.array([time, time + PROBE_STEP]))
         points = [
             (self.throw.position(t) + radius * _AXIS_POINTS - pose[:3, 3]) @ pose[:3, :3]
-            for t, pose in zip((time, time + _PROBE_STEP), poses)
+            for t, pose in zip((time, time + PROBE_STEP), poses)
         ]
         return self.intervals.ball(points[0], points[1], self.throw.spin_rate * radius)
 
-    def run(self, duration: float, progress: Callable[[float], None] | None = None) -> None:
+    def run(self, duration: float) -> None:
         """Sample [0, duration]: full frames at the ego-motion rate, the ball's box in between."""
         time = 0.0
         frame = self.renderer.render(self.camera_pose(np.array([time]))[0], self._ball(time))
@@ -118,12 +118,10 @@ class EventRenderLoop:
                 self.events.add_sample(sample_time, frame.intensity, frame.rect)
             previous_rect = current_rect
             time = sample_time
-            if progress is not None:
-                progress(time)
         self.events.background_noise(0.0, duration)
 
     def _background_interval(self, time: float, depth: np.ndarray) -> float:
-        poses = self.camera_pose(np.array([time, time + _PROBE_STEP]))
+        poses = self.camera_pose(np.array([time, time + PROBE_STEP]))
         return self.intervals.background(poses[0], poses[1], float(depth.min()))
 
 
@@ -142,7 +140,7 @@ class SimulationStats:
     event_count: int
 
 
-def simulate_throw(config: SimulationConfig, seed: int, aimed: AimedThrow | None = None, ego: EgoMotion | None = None, progress: Callable[[float], None] | None = None) -> tuple[Recording, SimulationStats]:
+def simulate_throw(config: SimulationConfig, seed: int, aimed: AimedThrow | None = None, ego: EgoMotion | None = None) -> tuple[Recording, SimulationStats]:
     """Simulate one throw; ``aimed`` and ``ego`` override the seeded throw and scripted motion."""
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
@@ -172,7 +170,7 @@ def simulate_throw(config: SimulationConfig, seed: int, aimed: AimedThrow | None
 
     event_model = EventModel(config.event_model, camera.width, camera.height, sensor_rng)
     loop = EventRenderLoop(Renderer(scene, rays), event_model, SampleIntervals(config.sampling, rays), camera_pose, throw)
-    loop.run(duration, progress)
+    loop.run(duration)
     events = event_model.events()
     imu = simulate_imu(camera_pose, duration, config.imu, throw.gravity, imu_rng)
 

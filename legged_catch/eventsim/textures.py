@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from legged_catch.eventsim.validation import require_positive, require_range
+from legged_catch.eventsim.validation import require_non_negative, require_positive, require_range
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ class TextureConfig:
             raise ValueError("texture feature_texels needs at least one octave")
         for width in self.feature_texels:
             require_positive("texture feature width", width)
-        require_range("texture patch_fraction", (self.patch_fraction, self.patch_fraction), minimum=0.0)
+        require_non_negative("texture patch_fraction", self.patch_fraction)
         if self.patch_fraction > 1:
             raise ValueError(f"texture patch_fraction must be in [0, 1], got {self.patch_fraction}")
         require_positive("texture edge_blur_texels", self.edge_blur_texels)

@@ -80,3 +80,24 @@ def test_recorded_truth_matches_the_stored_flight(small_recording):
     assert abs(r.impact_time_us[nearest] - r.crossing_t_us) < 100
     np.testing.assert_allclose(r.impact_point_base[nearest], r.crossing_point_base, atol=5e-3)
     assert np.linalg.norm(r.crossing_point_base - r.net_center_base) < ThrowConfig().deviation_max + 0.05
+
+
+class StandingStill:
+    """A base that never moves (any object with T_world_base can drive the simulator)."""
+
+    def T_world_base(self, times):
+        poses = np.tile(np.eye(4), (len(np.atleast_1d(times)), 1, 1))
+        poses[:, 2, 3] = 0.55
+        return poses
+
+
+def test_simulated_crossing_of_a_still_robot_is_the_aim_point(small_config):
+    from legged_catch.eventsim.simulator import simulate_throw
+
+    still = StandingStill()
+    aimed = sample_throw(small_config.throw, still.T_world_base(0.0)[0], np.random.default_rng(8))
+    recording, _ = simulate_throw(small_config, seed=0, aimed=aimed, ego=still)
+    expected = np.array([0.0, *aimed.aim_offset_in_plane]) + small_config.throw.net_center_in_base
+    np.testing.assert_allclose(recording.crossing_point_base, expected, atol=1e-9)
+    np.testing.assert_allclose(recording.impact_point_base, np.broadcast_to(expected, recording.impact_point_base.shape), atol=1e-9)
+    assert np.allclose(recording.imu_gyro_rad_s.mean(axis=0), recording.imu_gyro_bias, atol=1e-3)
