@@ -1,0 +1,31 @@
+"""The two scripts run end to end on a tiny data set and print their tables."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(*args: str) -> str:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_evaluate_vision_scores_stored_recordings(small_recording, tmp_path):
+    small_recording.save(tmp_path / "data" / "throw.npz")
+    out = _run("scripts/evaluate_vision.py", "--data", str(tmp_path / "data"), "--json", str(tmp_path / "vision.json"))
+    assert "paper 93.3 %" in out and "paper 50.3 %" in out
+    payload = json.loads((tmp_path / "vision.json").read_text())
+    assert len(payload["throws"]) == 1 and len(payload["cells"]) == 4
+
+
+def test_scripts_explain_themselves():
+    assert "--throws-per-cell" in _run("scripts/evaluate_vision.py", "--help")
+    assert "--count" in _run("scripts/simulate_throws.py", "--help")
