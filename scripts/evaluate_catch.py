@@ -27,7 +27,7 @@ from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadata
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.simrobot.bridge import LockstepBridge
-from legged_catch.simrobot.catch_trial import TrialConfig, camera_config_for, run_trial
+from legged_catch.simrobot.catch_trial import TrialConfig, camera_config_for, pitch_camera, run_trial
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.reach_policy import write_reach_policy
 from legged_catch.simrobot.robot import MujocoRobot
@@ -54,6 +54,8 @@ def parse_args() -> argparse.Namespace:
                         help="the runner's impact estimator (none: the net target stays nominal)")
     parser.add_argument("--actuator", choices=("pd", "net"), default="pd", help="joint drive model of the sim robot")
     parser.add_argument("--mjcf", type=Path, default=MJCF)
+    parser.add_argument("--camera-pitch-up-deg", type=float,
+                        help="pitch the event camera up by this much (default: the MJCF's mount)")
     return parser.parse_args()
 
 
@@ -108,6 +110,8 @@ def main() -> int:
     except (ImportError, ValueError, TypeError) as err:
         sys.exit(f"error: the {args.actuator!r} actuator model is not available here: {err}")
     robot = MujocoRobot(args.mjcf, metadata.joint_names, actuator)
+    if args.camera_pitch_up_deg is not None:
+        pitch_camera(robot, args.camera_pitch_up_deg)
     sim_config = SimulationConfig(camera=camera_config_for(robot))
     bins, started = [], time.perf_counter()
     with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
@@ -129,8 +133,9 @@ def main() -> int:
                       f"{' (WARNING: started with a latch left from before)' if result.started_latched else ''}",
                       flush=True)
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
-    report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None, "estimator": args.estimator,
-              "actuator": args.actuator, "seed": args.seed, "throws_per_bin": args.throws_per_bin,
+    report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None,
+              "estimator": args.estimator, "actuator": args.actuator, "camera_pitch_up_deg": sim_config.camera.pitch_up_deg,
+              "seed": args.seed, "throws_per_bin": args.throws_per_bin,
               "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
     print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
           f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11}")

@@ -80,6 +80,11 @@ def camera_config_for(robot: MujocoRobot, base: CameraConfig = CameraConfig()) -
     return config
 
 
+def pitch_camera(robot: MujocoRobot, pitch_up_deg: float) -> None:
+    """Re-mount the robot's event camera at the MJCF position, pitched up about base y."""
+    robot.T_base_camera = replace(camera_config_for(robot), pitch_up_deg=pitch_up_deg).T_base_camera
+
+
 def first_ball_view_us(recording: Recording, offset_us: int) -> int | None:
     """Robot time the ball centre first projects into the (undistorted) image after release."""
     fx, fy, cx, cy = recording.camera_intrinsics
