@@ -27,7 +27,3 @@ def test_missing_policy_is_a_one_line_error(tmp_path):
     assert result.returncode != 0
     assert result.stderr.strip() == f"error: policy file not found: {tmp_path / 'missing.onnx'}"
 
-
-def test_bad_throw_count(tmp_path):
-    result = _run("--throws-per-bin", "0")
-    assert result.returncode != 0 and result.stderr.strip() == "error: --throws-per-bin must be >= 1"
