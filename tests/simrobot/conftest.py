@@ -23,11 +23,11 @@ MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
 
 
 @contextlib.contextmanager
-def closed_loop(policy_path, estimator, state_timeout_s: float = 1.0):
+def closed_loop(policy_path, estimator, state_timeout_s: float = 1.0, actuator: str = "pd"):
     """Yield (runner, robot, bridge) with the robot standing at t = 0; stops the runner after."""
     metadata = PolicyMetadata()
     runner = OnboardRunner(OnnxPolicy(policy_path), estimator)
-    robot = MujocoRobot(MJCF, metadata.joint_names, make_actuator("pd", 1, 12, "cpu"))
+    robot = MujocoRobot(MJCF, metadata.joint_names, make_actuator(actuator, 1, 12, "cpu"))
     robot.reset(np.asarray(metadata.default_joint_pos), time_s=0.0)
     stop = threading.Event()
     with UdpEndpoint(UdpAddress()) as sim_socket, UdpEndpoint(UdpAddress()) as runner_socket:

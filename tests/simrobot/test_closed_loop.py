@@ -25,9 +25,10 @@ class StraightBall:
         return self.start + self.velocity * dt + 0.5 * GRAVITY * dt**2
 
 
-@pytest.fixture
-def loop(tmp_path):
-    with closed_loop(write_linear_policy(tmp_path / "stand.onnx", PolicyMetadata()), NullEstimator()) as parts:
+@pytest.fixture(params=["pd", "net"])
+def loop(tmp_path, request):
+    policy = write_linear_policy(tmp_path / "stand.onnx", PolicyMetadata())
+    with closed_loop(policy, NullEstimator(), actuator=request.param) as parts:
         yield parts
 
 
