@@ -80,9 +80,10 @@ def test_cli_runs_and_stops_by_itself(policy_path, tmp_path):
     assert "listening on 127.0.0.1:" in result.stdout and stats.is_file()
 
 
-def test_onboard_never_imports_torch_or_warp():
+def test_onboard_and_its_frontend_never_import_torch_or_warp():
     code = ("import sys, pkgutil, importlib, legged_catch.onboard as o\n"
             "for m in pkgutil.iter_modules(o.__path__): importlib.import_module('legged_catch.onboard.' + m.name)\n"
+            "from legged_catch.onboard.estimators import make_frontend; make_frontend()  # the runtime's perception\n"
             "print(sorted(n for n in sys.modules if n.split('.')[0] in ('torch', 'warp', 'mujoco_warp')))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
