@@ -52,7 +52,8 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--json", type=Path, help="write the per-bin results here")
     parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
                         help="the runner's impact estimator (none: the net target stays nominal)")
-    parser.add_argument("--actuator", choices=("pd", "net"), default="pd", help="joint drive model of the sim robot")
+    parser.add_argument("--actuator", choices=("pd", "net"), default="net",
+                        help="joint drive model of the sim robot: the shipped actuator net, or the PD law")
     parser.add_argument("--mjcf", type=Path, default=MJCF)
     parser.add_argument("--camera-pitch-up-deg", type=float,
                         help="pitch the event camera up by this much (default: the MJCF's mount)")

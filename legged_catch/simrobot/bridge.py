@@ -56,6 +56,7 @@ class EpisodeLog:
     crossing_t_us: int | None = None
     latch_t_us: int | None = None
     latched_target_b: np.ndarray | None = None
+    last_flags: TargetFlags = TargetFlags.NONE  # of the last answer: tells whether a latch is still held
     held_stance_steps: int = 0
     missed_answers: int = 0
     stale_answers: int = 0
@@ -120,6 +121,7 @@ class LockstepBridge:
             return
         self.robot.targets = answer.joint_pos_target.astype(np.float64)
         log.net_targets_b.append(answer.net_target_b)
+        log.last_flags = answer.flags
         if answer.flags & TargetFlags.HOLDING_STANCE:
             log.held_stance_steps += 1
         if answer.flags & TargetFlags.TARGET_LATCHED and log.latch_t_us is None:

@@ -17,6 +17,7 @@ from legged_catch.eventsim.camera import CameraConfig
 from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
 from legged_catch.eventsim.throw import BallisticThrow, sample_throw
+from legged_catch.onboard.messages import TargetFlags
 from legged_catch.simrobot.bridge import EpisodeLog, LockstepBridge
 from legged_catch.simrobot.robot import MujocoRobot
 
@@ -36,7 +37,7 @@ class TrialResult:
     crossing_distance_m: float | None
     first_ball_view_to_latch_ms: float | None
     latched_target_error_m: float | None  # |latched target - true impact point|, both in the settled base frame
-    started_latched: bool  # the runner still held a latch from before: the throw is not clean
+    started_latched: bool  # the runner still held a latch from before when the ball left: not a clean throw
     log: EpisodeLog
 
 
@@ -117,4 +118,4 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
     error = (None if log.latched_target_b is None
              else float(np.linalg.norm(log.latched_target_b - recording.crossing_point_base)))
     return TrialResult(aimed.speed, float(np.linalg.norm(aimed.aim_offset_in_plane)), log.caught,
-                       log.crossing_distance_m, latency, error, settle.latch_t_us is not None, log)
+                       log.crossing_distance_m, latency, error, bool(settle.last_flags & TargetFlags.TARGET_LATCHED), log)
