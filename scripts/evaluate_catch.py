@@ -77,6 +77,7 @@ def summarise(results: list, paper: float) -> dict:
             "latched_target_error_m_median": float(np.median(errors)) if errors else None,
             "latency_first_view_to_latch_ms_median": float(np.median(latencies)) if latencies else None,
             "missed_answers": sum(r.log.missed_answers for r in results),
+            "fell": sum(r.log.fell for r in results),
             "throws_detail": [{"speed": r.speed, "aim_deviation_m": r.aim_deviation_m, "caught": r.caught,
                                "crossing_distance_m": r.crossing_distance_m,
                                "first_view_to_latch_ms": r.first_ball_view_to_latch_ms,
@@ -131,6 +132,7 @@ def main() -> int:
                       f"{'CAUGHT' if result.caught else 'missed'} (crossed {_fmt(result.crossing_distance_m, '{:.2f}')} m "
                       f"from the net centre), view->latch {_fmt(result.first_ball_view_to_latch_ms, '{:.0f}')} ms, "
                       f"latched target error {_fmt(result.latched_target_error_m, '{:.2f}')} m"
+                      f"{', robot fell' if result.log.fell else ''}"
                       f"{' (WARNING: started with a latch left from before)' if result.started_latched else ''}",
                       flush=True)
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
@@ -139,12 +141,12 @@ def main() -> int:
               "seed": args.seed, "throws_per_bin": args.throws_per_bin,
               "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
     print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
-          f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11}")
+          f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11} {'fell':>4}")
     for row in bins:
         print(f"{row['bin']:>6} {row['throws']:>6} {row['caught']:>6} {row['success_rate']:>8.0%} "
               f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} {row['latched_within_net_radius']:>9} "
               f"{_fmt(row['latched_target_error_m_median'], '{:.2f} m'):>8} "
-              f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11}")
+              f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11} {row['fell']:>4}")
     if runner.stats:
         for name, timing in runner.stats["timing"].items():
             if timing.get("count"):
