@@ -1,0 +1,117 @@
+"""Which net position the policy is asked to reach: the nominal one, or a latched impact point.
+
+Before a throw the target is the net's own nominal position (the policy stands still). Once the
+frontend's median-filtered impact point has settled, i.e. ``latch_after_stable_updates``
+consecutive updates that brought a new detection each moved it by less than
+``stability_tolerance_m`` (a median that merely stands still between detections proves
+nothing), or once the last plausible estimate's impact is less than ``commit_time_to_impact_s`` away,
+even if the frontend has lost the ball since (a late guess beats no manoeuvre: slow lobs leave
+the camera's view early and the frontend then forgets the throw), the robot commits: the
+point is latched in the *world* frame, so that the base-frame target the policy sees moves
+correctly while the robot lunges, and it is released ``hold_after_impact_s`` after the
+predicted impact (at most ``max_latched_s`` after the latch). Early fits from a handful of
+detections jump by metres; waiting for the median to settle trades a few frontend periods of
+latency for a usable target. Points farther than ``max_target_offset_m`` from the nominal net,
+or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can catch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from legged_catch.onboard.frames import to_frame, to_world
+
+
+@dataclass(frozen=True)
+class NetTargetConfig:
+    latch_after_stable_updates: int = 3
+    stability_tolerance_m: float = 0.05
+    commit_time_to_impact_s: float = 0.3
+    hold_after_impact_s: float = 1.0
+    max_latched_s: float = 2.0
+    max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
+    max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
+
+
+class NetTargetSelector:
+    def __init__(self, net_offset_b: np.ndarray, config: NetTargetConfig = NetTargetConfig()):
+        if config.latch_after_stable_updates < 1 or not config.stability_tolerance_m > 0:
+            raise ValueError(f"latch_after_stable_updates must be >= 1 and stability_tolerance_m > 0, got {config}")
+        self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
+        self.config = config
+        self.latched_world: np.ndarray | None = None
+        self.latch_t_us: int | None = None
+        self.release_t_us: int | None = None
+        self.stable_updates = 0
+        self._previous_point_b: np.ndarray | None = None
+        self._previous_detections: int | None = None
+        self._candidate: tuple[np.ndarray, int] | None = None  # (impact point in the world, impact time)
+        self.latch_count = 0
+        self.release_count = 0
+
+    @property
+    def latched(self) -> bool:
+        return self.latched_world is not None
+
+    def _usable(self, impact_point_b: np.ndarray | None, time_to_impact_s: float | None) -> bool:
+        if impact_point_b is None or time_to_impact_s is None:
+            return False
+        point_b = np.asarray(impact_point_b, dtype=np.float64)
+        return bool(np.all(np.isfinite(point_b)) and 0 < time_to_impact_s < self.config.max_time_to_impact_s
+                    and np.linalg.norm(point_b - self.net_offset_b) < self.config.max_target_offset_m)
+
+    def observe(self, t_us: int, impact_point_b: np.ndarray | None, time_to_impact_s: float | None,
+                num_detections: int | None, transform_world_base: np.ndarray) -> None:
+        """Feed one frontend update (made at ``t_us`` with the base pose of that time).
+
+        ``num_detections``: how many ball detections the frontend holds for this throw (None when
+        the estimator does not say; then every update counts as new).
+        """
+        self._release_if_due(t_us)
+        if self.latched:
+            return
+        if self._usable(impact_point_b, time_to_impact_s):
+            point_b = np.asarray(impact_point_b, dtype=np.float64)
+            # Kept in the world frame: it stays valid if the frontend later loses the ball.
+            self._candidate = (to_world(transform_world_base, point_b), t_us + int(time_to_impact_s * 1e6))
+            if num_detections is None or num_detections != self._previous_detections:
+                # Only a new detection can show that the median has settled.
+                self._previous_detections = num_detections
+                settled = (self._previous_point_b is not None
+                           and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
+                self.stable_updates = self.stable_updates + 1 if settled else 0
+                self._previous_point_b = point_b
+        else:
+            self.stable_updates, self._previous_point_b, self._previous_detections = 0, None, None
+        if self._candidate is None:
+            return
+        point_world, impact_t_us = self._candidate
+        if impact_t_us <= t_us:
+            self._candidate = None  # that ball has passed
+        elif (self.stable_updates >= self.config.latch_after_stable_updates
+              or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
+            self._latch(t_us, point_world, impact_t_us)
+
+    def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
+        self.latched_world, self.latch_t_us = point_world, t_us
+        hold_us = min(impact_t_us - t_us + self.config.hold_after_impact_s * 1e6, self.config.max_latched_s * 1e6)
+        self.release_t_us = t_us + int(hold_us)
+        self.latch_count += 1
+
+    def target_b(self, t_us: int, transform_world_base: np.ndarray) -> np.ndarray:
+        self._release_if_due(t_us)
+        if self.latched_world is None:
+            return self.net_offset_b.copy()
+        return to_frame(transform_world_base, self.latched_world)
+
+    def _release_if_due(self, t_us: int) -> None:
+        if self.release_t_us is not None and t_us >= self.release_t_us:
+            self.latched_world, self.release_t_us = None, None
+            self._forget_estimates()
+            self.release_count += 1
+
+    def _forget_estimates(self) -> None:
+        self.stable_updates, self._previous_point_b, self._previous_detections = 0, None, None
+        self._candidate = None

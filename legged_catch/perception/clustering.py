@@ -1,0 +1,143 @@
+"""Object boxes: DBSCAN over the connected components of the moving mask with the paper's cost.
+
+Clustering components instead of pixels (as the paper's public code does) keeps DBSCAN tiny:
+a few dozen blobs rather than thousands of pixels. Two blobs are similar when
+``w_p * gap + w_v * |flow_a - flow_b| + w_rho * |rho_a - rho_b|`` is small, where ``gap`` is
+the distance between their bounding rectangles in pixels. Each cluster is circumscribed by
+its minimum-area rotated rectangle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import sklearn
+from sklearn.cluster import DBSCAN
+
+
+@dataclass(frozen=True)
+class ClusteringConfig:
+    """Cost weights and DBSCAN parameters (reference values from the paper's public code)."""
+
+    weight_position: float = 0.2
+    weight_flow: float = 0.2
+    weight_rho: float = 0.8
+    eps: float = 16.0
+    min_samples: int = 1
+    max_components: int = 64  # keep the largest blobs only, bounding the pairwise cost
+
+
+@dataclass(frozen=True)
+class ObjectBox:
+    """A clustered moving object in the rectified image."""
+
+    center: tuple[float, float]
+    size: tuple[float, float]  # rotated-rect side lengths (px)
+    angle_deg: float
+    pixel_count: int
+    flow: tuple[float, float]  # mean flow (px per frame)
+    rho: float  # mean smoothed rho
+    bounds: tuple[int, int, int, int]  # axis-aligned x0, y0, x1, y1 (end exclusive)
+
+    @property
+    def long_side(self) -> float:
+        return max(self.size)
+
+    @property
+    def short_side(self) -> float:
+        return min(self.size)
+
+
+def rect_gaps(rects: np.ndarray) -> np.ndarray:
+    """Pairwise Euclidean gap (px) between axis-aligned rects (x0, y0, x1, y1); 0 when they touch."""
+    x0, y0, x1, y1 = (rects[:, k] for k in range(4))
+    dx = np.maximum(0.0, np.maximum(x0[:, None], x0[None, :]) - np.minimum(x1[:, None], x1[None, :]))
+    dy = np.maximum(0.0, np.maximum(y0[:, None], y0[None, :]) - np.minimum(y1[:, None], y1[None, :]))
+    return np.hypot(dx, dy)
+
+
+def cluster_cost(rects: np.ndarray, flows: np.ndarray, rhos: np.ndarray, config: ClusteringConfig) -> np.ndarray:
+    """The paper's dissimilarity between every pair of components."""
+    flow_diff = np.linalg.norm(flows[:, None, :] - flows[None, :, :], axis=-1)
+    rho_diff = np.abs(rhos[:, None] - rhos[None, :])
+    return config.weight_position * rect_gaps(rects) + config.weight_flow * flow_diff + config.weight_rho * rho_diff
+
+
+@dataclass(frozen=True)
+class Components:
+    """The connected blobs of a mask (largest ``max_components`` only) and their pixels."""
+
+    rects: np.ndarray  # (K, 4) x0, y0, x1, y1 (end exclusive), image coordinates
+    flows: np.ndarray  # (K, 2) mean flow
+    rhos: np.ndarray  # (K,) mean rho
+    sizes: np.ndarray  # (K,) pixel counts
+    pixel_xy: np.ndarray  # (P, 2) image coordinates of the kept pixels
+    pixel_component: np.ndarray  # (P,) index into the K components
+
+
+def find_components(mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, max_components: int) -> Components | None:
+    """Label ``mask`` (8-connected) on the crop that holds its foreground; None when empty."""
+    left, top, width, height = cv2.boundingRect(mask)
+    if width == 0 or height == 0:
+        return None
+    crop = (slice(top, top + height), slice(left, left + width))
+    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(mask[crop], connectivity=8)
+    ys, xs = np.nonzero(mask[crop])
+    keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
+    label_to_component = np.full(n_labels, -1)
+    label_to_component[keep] = np.arange(keep.size)
+    component = label_to_component[labels[ys, xs]]
+    kept = component >= 0
+    ys, xs, component = ys[kept], xs[kept], component[kept]
+    sizes = np.bincount(component, minlength=keep.size).astype(float)
+
+    def component_mean(image: np.ndarray) -> np.ndarray:
+        return np.bincount(component, weights=image[crop][ys, xs], minlength=keep.size) / sizes
+
+    x0, y0 = stats[keep, cv2.CC_STAT_LEFT] + left, stats[keep, cv2.CC_STAT_TOP] + top
+    rects = np.column_stack([x0, y0, x0 + stats[keep, cv2.CC_STAT_WIDTH], y0 + stats[keep, cv2.CC_STAT_HEIGHT]]).astype(float)
+    return Components(
+        rects=rects, flows=np.column_stack([component_mean(flow_u), component_mean(flow_v)]), rhos=component_mean(rho),
+        sizes=sizes, pixel_xy=np.column_stack([xs + left, ys + top]), pixel_component=component,
+    )
+
+
+def cluster_components(components: Components, config: ClusteringConfig) -> np.ndarray:
+    """DBSCAN label (-1 = noise) of each component under the paper's cost."""
+    if components.sizes.size == 1:  # the common case of the ball alone: DBSCAN's answer is known
+        return np.array([0 if config.min_samples <= 1 else -1])
+    cost = cluster_cost(components.rects, components.flows, components.rhos, config)
+    # Inputs are validated already; sklearn's per-call checks would cost more than DBSCAN itself.
+    with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+        return DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
+
+
+def _box(components: Components, members: np.ndarray) -> ObjectBox:
+    """Rotated rect and mean motion of the components flagged in ``members``."""
+    points = components.pixel_xy[members[components.pixel_component]].astype(np.float32)
+    (cu, cv), (w, h), angle = cv2.minAreaRect(points)
+    weights = components.sizes[members]
+    rects = components.rects[members]
+    return ObjectBox(
+        center=(float(cu), float(cv)),
+        size=(float(w) + 1.0, float(h) + 1.0),  # pixel centres -> pixel extents
+        angle_deg=float(angle),
+        pixel_count=int(points.shape[0]),
+        flow=tuple(float(f) for f in np.average(components.flows[members], axis=0, weights=weights)),
+        rho=float(np.average(components.rhos[members], weights=weights)),
+        bounds=(int(rects[:, 0].min()), int(rects[:, 1].min()), int(rects[:, 2].max()), int(rects[:, 3].max())),
+    )
+
+
+def detect_objects(
+    mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, config: ClusteringConfig
+) -> list[ObjectBox]:
+    """Cluster the blobs of ``mask`` and return their boxes, largest rotated rect first."""
+    components = find_components(mask, rho, flow_u, flow_v, config.max_components)
+    if components is None:
+        return []
+    labels = cluster_components(components, config)
+    boxes = [_box(components, labels == cluster) for cluster in np.unique(labels[labels >= 0])]
+    return sorted(boxes, key=lambda b: b.size[0] * b.size[1], reverse=True)

@@ -1,0 +1,164 @@
+"""Closed-loop catch evaluation (paper Table I): sim robot <-> UDP <-> onboard runner process.
+
+For each speed bin, N throws from about 4 m aimed within 0.6 m of the net; a catch is the ball's
+centre passing through the net ring. Prints the success rates next to the paper's, the latency
+from the ball first in view to the latched target, and the runner's step timings.
+
+    PYTHONPATH=$PWD python scripts/evaluate_catch.py --throws-per-bin 5 --seed 0 --json outputs/catch.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from legged_catch import RESOURCES_DIR, ROOT_DIR
+from legged_catch.actuators import make_actuator
+from legged_catch.eventsim.simulator import SimulationConfig
+from legged_catch.onboard.linear_policy import write_linear_policy
+from legged_catch.onboard.policy import OnnxPolicy
+from legged_catch.onboard.policy_metadata import PolicyMetadata
+from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
+from legged_catch.simrobot.bridge import LockstepBridge
+from legged_catch.simrobot.catch_trial import TrialConfig, camera_config_for, pitch_camera, run_trial
+from legged_catch.simrobot.net_ring import NetRing
+from legged_catch.simrobot.reach_policy import write_reach_policy
+from legged_catch.simrobot.robot import MujocoRobot
+from legged_catch.simrobot.runner_process import RunnerProcess
+
+# Paper Table I: catch success by throw speed (22 throws in all, within 0.6 m of the net).
+SPEED_BINS = (("<8", (5.0, 8.0), 0.81), ("<10", (8.0, 10.0), 0.88), ("<12", (10.0, 12.0), 0.92), ("<15", (12.0, 15.0), 0.83))
+TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch/policy.onnx"
+MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
+NET_RADIUS = NetRing().radius
+
+
+def parse_args() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy", type=Path, default=TRAINED_POLICY,
+                        help="policy.onnx (default: the shipped policy; if it is absent, the --stand-in)")
+    parser.add_argument("--stand-in", choices=("reach", "stand"), default="reach",
+                        help="policy used while the trained one is missing: a linear body-shift controller "
+                             "(legged_catch.simrobot.reach_policy) or zero actions")
+    parser.add_argument("--throws-per-bin", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, help="write the per-bin results here")
+    parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
+                        help="the runner's impact estimator (none: the net target stays nominal)")
+    parser.add_argument("--actuator", choices=("pd", "net"), default="net",
+                        help="joint drive model of the sim robot: the shipped actuator net, or the PD law")
+    parser.add_argument("--mjcf", type=Path, default=MJCF)
+    parser.add_argument("--camera-pitch-up-deg", type=float,
+                        help="pitch the event camera up by this much (default: the MJCF's mount)")
+    return parser.parse_args()
+
+
+def stand_in_policy(kind: str, mjcf: Path, directory: Path) -> Path:
+    """A contract-following ONNX for runs before the trained policy exists."""
+    if kind == "stand":
+        return write_linear_policy(directory / "stand_policy.onnx", PolicyMetadata())
+    return write_reach_policy(directory / "reach_policy.onnx", mujoco.MjModel.from_xml_path(str(mjcf)), PolicyMetadata())
+
+
+def summarise(results: list, paper: float) -> dict:
+    caught = sum(r.caught for r in results)
+    latencies = [r.first_ball_view_to_latch_ms for r in results if r.first_ball_view_to_latch_ms is not None]
+    errors = [r.latched_target_error_m for r in results if r.latched_target_error_m is not None]
+    return {"throws": len(results), "caught": caught, "success_rate": caught / len(results) if results else None,
+            "paper_success_rate": paper, "latched": len(latencies),
+            "latched_within_net_radius": sum(e < NET_RADIUS for e in errors),
+            "latched_target_error_m_median": float(np.median(errors)) if errors else None,
+            "latency_first_view_to_latch_ms_median": float(np.median(latencies)) if latencies else None,
+            "missed_answers": sum(r.log.missed_answers for r in results),
+            "fell": sum(r.log.fell for r in results),
+            "throws_detail": [{"speed": r.speed, "aim_deviation_m": r.aim_deviation_m, "caught": r.caught,
+                               "crossing_distance_m": r.crossing_distance_m,
+                               "first_view_to_latch_ms": r.first_ball_view_to_latch_ms,
+                               "latched_target_error_m": r.latched_target_error_m, "fell": r.log.fell,
+                               "started_latched": r.started_latched}
+                              for r in results]}
+
+
+def _fmt(value, pattern: str) -> str:
+    return "-" if value is None else pattern.format(value)
+
+
+def _exit_on_sigterm(signum, frame) -> None:
+    raise SystemExit(f"stopped by signal {signum}")  # unwinds the context managers: the runner stops too
+
+
+def main() -> int:
+    args = parse_args()
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    if args.throws_per_bin < 1:
+        sys.exit("error: --throws-per-bin must be >= 1")
+    stand_in = not args.policy.is_file()
+    if stand_in and args.policy != TRAINED_POLICY:
+        sys.exit(f"error: policy file not found: {args.policy}")
+    policy_path = stand_in_policy(args.stand_in, args.mjcf, ROOT_DIR / "outputs") if stand_in else args.policy
+    if stand_in:
+        print(f"NOTE: {TRAINED_POLICY} is not there yet; using the {args.stand_in!r} stand-in policy "
+              f"({policy_path}), not a trained catching policy.")
+    metadata = OnnxPolicy(policy_path).metadata
+    try:
+        actuator = make_actuator(args.actuator, 1, metadata.num_joints, "cpu")
+    except (ImportError, ValueError, TypeError) as err:
+        sys.exit(f"error: the {args.actuator!r} actuator model is not available here: {err}")
+    robot = MujocoRobot(args.mjcf, metadata.joint_names, actuator)
+    if args.camera_pitch_up_deg is not None:
+        pitch_camera(robot, args.camera_pitch_up_deg)
+    sim_config = SimulationConfig(camera=camera_config_for(robot))
+    bins, started = [], time.perf_counter()
+    with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
+            RunnerProcess(policy_path, sim_socket.address, ("--estimator", args.estimator)) as runner:
+        sim_socket.peer = runner.address
+        bridge = LockstepBridge(robot, sim_socket, metadata.control_dt, NetRing(metadata.net_offset_b))
+        for b, (label, speed_range, paper) in enumerate(SPEED_BINS):
+            results = []
+            for i in range(args.throws_per_bin):
+                seed = args.seed * 10_000 + b * 1000 + i
+                result = run_trial(bridge, robot, np.asarray(metadata.default_joint_pos), sim_config, speed_range, seed,
+                                   TrialConfig())
+                results.append(result)
+                print(f"[{time.perf_counter() - started:7.1f} s] bin {label:>4} throw {i + 1}/{args.throws_per_bin}: "
+                      f"{result.speed:5.2f} m/s, aim {result.aim_deviation_m:.2f} m, "
+                      f"{'CAUGHT' if result.caught else 'missed'} (crossed {_fmt(result.crossing_distance_m, '{:.2f}')} m "
+                      f"from the net centre), view->latch {_fmt(result.first_ball_view_to_latch_ms, '{:.0f}')} ms, "
+                      f"latched target error {_fmt(result.latched_target_error_m, '{:.2f}')} m"
+                      f"{', robot fell' if result.log.fell else ''}"
+                      f"{' (WARNING: started with a latch left from before)' if result.started_latched else ''}",
+                      flush=True)
+            bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
+    report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None,
+              "estimator": args.estimator, "actuator": args.actuator, "camera_pitch_up_deg": sim_config.camera.pitch_up_deg,
+              "seed": args.seed, "throws_per_bin": args.throws_per_bin,
+              "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
+    print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
+          f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11} {'fell':>4}")
+    for row in bins:
+        print(f"{row['bin']:>6} {row['throws']:>6} {row['caught']:>6} {row['success_rate']:>8.0%} "
+              f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} {row['latched_within_net_radius']:>9} "
+              f"{_fmt(row['latched_target_error_m_median'], '{:.2f} m'):>8} "
+              f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11} {row['fell']:>4}")
+    if runner.stats:
+        for name, timing in runner.stats["timing"].items():
+            if timing.get("count"):
+                print(f"runner {name:>15}: mean {timing['mean_ms']:.2f} ms, p99 {timing['p99_ms']:.2f} ms, "
+                      f"max {timing['max_ms']:.2f} ms over {timing['count']} calls")
+        print(f"runner drops: {runner.stats['dropped'] or 'none'}; stance holds: {runner.stats['held_stance'] or 'none'}")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report, indent=2))
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
