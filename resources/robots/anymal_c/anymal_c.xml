@@ -33,7 +33,8 @@
       <inertial pos="-0.0178 -0.0002 0.0085" mass="26.373" fullinertia="0.2167 1.7852 1.8337 0.0092 0.0589 -0.0002"/>
       <geom name="base_collision" class="collision" type="box" size="0.375 0.1 0.1" rgba="0.85 0.85 0.85 1"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
-      <camera name="event_camera" pos="0.41 0 0.06" xyaxes="0 -1 0 0 0 1" fovy="73.74"/>
+      <!-- looks along base +x pitched up 20 deg (towards throws arriving at net height) -->
+      <camera name="event_camera" pos="0.41 0 0.06" xyaxes="0 -1 0 -0.34202 0 0.93969" fovy="73.74"/>
       <site name="event_camera" pos="0.41 0 0.06" size="0.015" rgba="0 0 1 1"/>
       
       <body name="NET" pos="0 0 0">

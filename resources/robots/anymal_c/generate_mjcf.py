@@ -141,7 +141,8 @@ def model() -> str:
       {inertial(BASE, 1, 1)}
       <geom name="base_collision" class="collision" type="box" size="0.375 0.1 0.1" rgba="0.85 0.85 0.85 1"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
-      <camera name="event_camera" pos="0.41 0 0.06" xyaxes="0 -1 0 0 0 1" fovy="73.74"/>
+      <!-- looks along base +x pitched up 20 deg (towards throws arriving at net height) -->
+      <camera name="event_camera" pos="0.41 0 0.06" xyaxes="0 -1 0 -0.34202 0 0.93969" fovy="73.74"/>
       <site name="event_camera" pos="0.41 0 0.06" size="0.015" rgba="0 0 1 1"/>
       {net()}{legs}
     </body>
