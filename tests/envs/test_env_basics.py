@@ -85,3 +85,10 @@ def test_model_facts_match_the_reference():
         body = m.body(m.geom_bodyid[g]).name
         if body == "NET":
             assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
+
+
+def test_anymal_c_runs_the_shipped_actuator_net_by_default(flat_env):
+    from legged_catch.actuators.net import NetActuator
+
+    assert isinstance(flat_env.actuator, NetActuator)
+    assert flat_env.cfg.control.actuator == "net"
