@@ -38,25 +38,29 @@ def parse_args() -> argparse.Namespace:
 
 def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float):
     """Simulate the scene with a background texture fine enough to give about ``rate_ev_s``."""
+    print(f"simulating {args.duration_s:.2f} s at 640x480 for {rate_ev_s / 1e6:.1f} Mev/s ...", flush=True)
     scene = SyntheticScene(
         camera, duration_s=args.duration_s, gyro_rad_s=tuple(args.gyro),
         ball_p0=(-1.2, -0.2, 2.5), ball_v0=(6.0, 0.5, -1.0), gravity=(0.0, 9.81, 0.0), step_s=5e-4,
         ball_brightness=0.2,  # a grey ball: a black one alone fires about 1 Mev/s at this speed
     )
-    # The rate is about a + b * (edges per radian): the ball alone gives a floor ``a``. Secant
-    # steps on short probes find the texture for the target rate (or the floor, if above it).
-    def probe_rate(frequency: float) -> float:
-        return simulate_events(SyntheticScene(**{**scene.__dict__, "duration_s": 0.05, "texture_frequency": frequency})).rate_ev_s
+    # The rate is about a + b * (edges per radian), the ball alone giving the floor a: secant
+    # steps find the texture for the target rate (or the floor, if that is above it).
+    streams = {}
+
+    def simulate_rate(frequency: float) -> float:
+        events = simulate_events(SyntheticScene(**{**scene.__dict__, "texture_frequency": frequency}))
+        print(f"  texture {frequency:.0f} /rad -> {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
+        streams[abs(events.rate_ev_s - rate_ev_s)] = events
+        return events.rate_ev_s
 
     frequencies = [scene.texture_frequency, 2.0 * scene.texture_frequency]
-    rates = [probe_rate(f) for f in frequencies]
-    for _ in range(3):
+    rates = [simulate_rate(f) for f in frequencies]
+    while min(streams) > 0.05 * rate_ev_s and len(rates) < 6:
         slope = (rates[-1] - rates[-2]) / (frequencies[-1] - frequencies[-2])
         frequencies.append(max(1.0, frequencies[-1] + (rate_ev_s - rates[-1]) / max(slope, 1e-9)))
-        rates.append(probe_rate(frequencies[-1]))
-    frequency = frequencies[int(np.argmin(np.abs(np.asarray(rates) - rate_ev_s)))]
-    print(f"simulating {args.duration_s:.2f} s at 640x480, texture frequency {frequency:.0f} /rad ...", flush=True)
-    return simulate_events(SyntheticScene(**{**scene.__dict__, "texture_frequency": frequency}))
+        rates.append(simulate_rate(frequencies[-1]))
+    return streams[min(streams)]
 
 
 def time_updates(events, window_us: int, step_us: int, camera: CameraModel):
