@@ -42,18 +42,22 @@ def rho_threshold(config: SegmentationConfig, gyro_rad_s: np.ndarray) -> float:
 
 
 def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> tuple[np.ndarray, np.ndarray]:
-    """uint8 mask (1 = independently moving) and the smoothed rho it was thresholded from."""
-    rho = image.rho
+    """uint8 mask (1 = independently moving) and the smoothed rho it was thresholded from.
+
+    Smoothing and thresholding run on T itself: rho is affine in T, so the Gaussian of rho is the
+    rho of the Gaussian of T, and ``rho > theta`` is ``T > time_of_rho(theta)``.
+    """
+    smoothed_t = image.mean_t_s
     if config.smoothing_px > 1:
         size = (config.smoothing_px, config.smoothing_px)
-        rho = cv2.GaussianBlur(rho, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
-    threshold = rho_threshold(config, gyro_rad_s)
-    mask = (rho > threshold).astype(np.uint8)
+        smoothed_t = cv2.GaussianBlur(smoothed_t, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
+    threshold_s = np.float32(image.time_of_rho(rho_threshold(config, gyro_rad_s)))
+    mask = (smoothed_t > threshold_s).astype(np.uint8)
     if config.open_px > 1:
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((config.open_px, config.open_px), np.uint8))
     if config.recover_px > 0:
         grown = cv2.dilate(mask, np.ones((2 * config.recover_px + 1,) * 2, np.uint8))
-        mask = grown & (image.rho > threshold).astype(np.uint8)
+        mask = grown & (image.mean_t_s > threshold_s).astype(np.uint8)
     if config.close_px > 1:
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((config.close_px, config.close_px), np.uint8))
-    return mask, rho
+    return mask, image.rho_of_time(smoothed_t)

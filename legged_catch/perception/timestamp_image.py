@@ -20,22 +20,36 @@ from legged_catch.perception.events import EventPacket
 
 @dataclass(frozen=True)
 class TimestampImage:
-    """Per-pixel mean timestamp (seconds since the window start, 0 where empty), event count and rho.
+    """Per-pixel mean timestamp T (seconds since the window start, 0 where empty) and event count.
 
     rho is ``(T - mean of T over occupied pixels) / dT`` on the whole image, so empty pixels read
     as old (rho = -mean / dT): smoothing then suppresses sparse background events and keeps the
-    dense, recent footprint of a moving object.
+    dense, recent footprint of a moving object. rho is affine in T, so thresholds on rho are
+    applied to T directly (:meth:`time_of_rho`) and the rho image is only built on request.
     """
 
     mean_t_s: np.ndarray
     count: np.ndarray
-    rho: np.ndarray
+    mean_of_occupied_s: float
     duration_s: float
 
     @property
     def occupied(self) -> np.ndarray:
         """Boolean image of the pixels that received at least one (compensated) event."""
         return self.count > 0
+
+    @property
+    def rho(self) -> np.ndarray:
+        """The normalised image (T - mean T) / dT (float32, whole image)."""
+        return self.rho_of_time(self.mean_t_s)
+
+    def rho_of_time(self, t_s: np.ndarray) -> np.ndarray:
+        """rho for (smoothed) mean timestamps ``t_s``."""
+        return (t_s - np.float32(self.mean_of_occupied_s)) * np.float32(1.0 / self.duration_s)
+
+    def time_of_rho(self, rho: float) -> float:
+        """The mean timestamp whose rho is ``rho``."""
+        return self.mean_of_occupied_s + rho * self.duration_s
 
 
 def compensated_pixels(
@@ -93,22 +107,25 @@ def mean_timestamp_image(
     ui = np.rint(u).astype(np.int32)
     vi = np.rint(v).astype(np.int32)
     inside = (ui >= 0) & (ui < width) & (vi >= 0) & (vi < height)
-    flat = vi[inside] * width + ui[inside]
-    t_rel_s = (events.t_us[inside] - t_start_us) * 1e-6
-    count = np.bincount(flat, minlength=width * height)
-    sum_t = np.bincount(flat, weights=t_rel_s, minlength=width * height)
+    # Events warped out of the image go to one extra bin instead of being compacted away.
+    n_pixels = width * height
+    flat = vi * width + ui
+    flat[~inside] = n_pixels
+    t_rel_s = (events.t_us - t_start_us) * 1e-6
+    count = np.bincount(flat, minlength=n_pixels + 1)
+    sum_t = np.bincount(flat, weights=t_rel_s, minlength=n_pixels + 1)
     # Read everything back at the events' pixels instead of scanning the image: each occupied
     # pixel appears count times, so weights 1/count give per-pixel (not per-event) averages.
     count_at_event = count[flat]
-    mean_at_event = sum_t[flat] / count_at_event
-    pixel_weight = 1.0 / count_at_event
+    mean_at_event = (sum_t[flat] / count_at_event).astype(np.float32)
+    pixel_weight = inside / count_at_event
     # Plain ufunc sums, not BLAS: a threaded BLAS dot costs milliseconds on a loaded CPU.
-    mean_of_image = float((pixel_weight * mean_at_event).sum() / pixel_weight.sum()) if flat.size else 0.0
-    mean_at_event = mean_at_event.astype(np.float32)
-    duration_s = (t_end_us - t_start_us) * 1e-6
-    mean_t = np.zeros(width * height, dtype=np.float32)
+    total_weight = pixel_weight.sum()
+    mean_of_image = float((pixel_weight * mean_at_event).sum() / total_weight) if total_weight > 0 else 0.0
+    mean_t = np.zeros(n_pixels + 1, dtype=np.float32)
     mean_t[flat] = mean_at_event
-    rho = np.full(width * height, -mean_of_image / duration_s, dtype=np.float32)
-    rho[flat] = (mean_at_event - np.float32(mean_of_image)) / np.float32(duration_s)
     shape = (height, width)
-    return TimestampImage(mean_t_s=mean_t.reshape(shape), count=count.reshape(shape), rho=rho.reshape(shape), duration_s=duration_s)
+    return TimestampImage(
+        mean_t_s=mean_t[:n_pixels].reshape(shape), count=count[:n_pixels].reshape(shape),
+        mean_of_occupied_s=mean_of_image, duration_s=(t_end_us - t_start_us) * 1e-6,
+    )
