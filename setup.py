@@ -31,7 +31,7 @@ setup(
     python_requires=">=3.10",
     install_requires=ONBOARD + SIM,
     extras_require={
-        "test": ["pytest>=8"],
+        "test": ["pytest>=8", "aedat>=2.0"],
         "aedat": ["aedat>=2.0"],
     },
     include_package_data=True,
