@@ -7,6 +7,8 @@ from typing import Any, Callable
 
 import torch
 
+from legged_catch.named import Registry
+
 
 class Actuator(ABC):
     """Batched joint drive: torques for (num_envs, num_joints) from targets and joint state.
@@ -29,27 +31,12 @@ class Actuator(ABC):
 
 
 ActuatorFactory = Callable[..., Actuator]
-ACTUATORS: dict[str, ActuatorFactory] = {}
-
-
-def register_actuator(name: str) -> Callable[[ActuatorFactory], ActuatorFactory]:
-    """Class decorator that makes an actuator model selectable by ``name`` in the task config."""
-
-    def wrap(factory: ActuatorFactory) -> ActuatorFactory:
-        if name in ACTUATORS:
-            raise ValueError(f"actuator {name!r} is registered twice")
-        ACTUATORS[name] = factory
-        return factory
-
-    return wrap
+ACTUATORS: Registry[ActuatorFactory] = Registry("actuator")
+register_actuator = ACTUATORS.register  # class decorator: selectable by name in the task config
 
 
 def make_actuator(name: str, num_envs: int, num_joints: int, device: str | torch.device, **params: Any) -> Actuator:
     """Build the actuator model registered as ``name`` with its config ``params``."""
     if name not in ACTUATORS:
-        # The network model registers on import; import lazily so the PD-only path stays light.
-        if name == "net":
-            import legged_catch.actuators.net  # noqa: F401
-        if name not in ACTUATORS:
-            raise ValueError(f"unknown actuator {name!r}; known: {sorted(ACTUATORS)}")
+        raise ValueError(f"unknown actuator {name!r}; known: {sorted(ACTUATORS)}")
     return ACTUATORS[name](num_envs=num_envs, num_joints=num_joints, device=device, **params)

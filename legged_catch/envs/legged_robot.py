@@ -114,9 +114,9 @@ class LeggedRobot(VecEnv):
 
     def _build_observation_groups(self) -> dict[str, ObservationGroup]:
         o, nz = self.cfg.observations, self.cfg.noise
+        OBSERVATIONS.require(o.policy + o.critic_extra)
+
         def term(name: str, noisy: bool) -> ObsTerm:
-            if name not in OBSERVATIONS:
-                raise KeyError(f"unknown observation term {name!r}; known: {sorted(OBSERVATIONS)}")
             size = OBSERVATIONS[name](self).shape[1]
             noise = nz.scales.get(name, 0.0) * nz.noise_level if noisy else 0.0
             return ObsTerm(name, size, float(o.scales.get(name, 1.0)), float(noise), o.offsets.get(name))

@@ -12,23 +12,14 @@ from typing import TYPE_CHECKING, Callable
 
 import torch
 
+from legged_catch.named import Registry
+
 if TYPE_CHECKING:
     from legged_catch.envs.legged_robot import LeggedRobot
 
 ObsFn = Callable[["LeggedRobot"], torch.Tensor]
-OBSERVATIONS: dict[str, ObsFn] = {}
-
-
-def observation(name: str) -> Callable[[ObsFn], ObsFn]:
-    """Register an observation term under ``name``."""
-
-    def wrap(fn: ObsFn) -> ObsFn:
-        if name in OBSERVATIONS:
-            raise ValueError(f"observation term {name!r} is registered twice")
-        OBSERVATIONS[name] = fn
-        return fn
-
-    return wrap
+OBSERVATIONS: Registry[ObsFn] = Registry("observation term")
+observation = OBSERVATIONS.register
 
 
 @dataclass(frozen=True)
@@ -46,9 +37,7 @@ class ObservationGroup:
     """Concatenates named terms; adds uniform noise when ``noisy``."""
 
     def __init__(self, terms: list[ObsTerm], noisy: bool, clip: float):
-        unknown = [t.name for t in terms if t.name not in OBSERVATIONS]
-        if unknown:
-            raise KeyError(f"unknown observation terms {unknown}; known: {sorted(OBSERVATIONS)}")
+        OBSERVATIONS.require(t.name for t in terms)
         self.terms, self.noisy, self.clip = terms, noisy, clip
         self.size = sum(t.size for t in terms)
 

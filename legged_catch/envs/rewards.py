@@ -10,23 +10,14 @@ from typing import TYPE_CHECKING, Callable
 
 import torch
 
+from legged_catch.named import Registry
+
 if TYPE_CHECKING:
     from legged_catch.envs.legged_robot import LeggedRobot
 
 RewardFn = Callable[["LeggedRobot"], torch.Tensor]
-REWARDS: dict[str, RewardFn] = {}
-
-
-def reward(name: str) -> Callable[[RewardFn], RewardFn]:
-    """Register a reward term under ``name``."""
-
-    def wrap(fn: RewardFn) -> RewardFn:
-        if name in REWARDS:
-            raise ValueError(f"reward term {name!r} is registered twice")
-        REWARDS[name] = fn
-        return fn
-
-    return wrap
+REWARDS: Registry[RewardFn] = Registry("reward term")
+reward = REWARDS.register
 
 
 class RewardManager:
@@ -34,9 +25,7 @@ class RewardManager:
 
     def __init__(self, weights: dict[str, float], dt: float, num_envs: int, device: torch.device,
                  only_positive: bool):
-        unknown = sorted(set(weights) - set(REWARDS))
-        if unknown:
-            raise KeyError(f"unknown reward terms {unknown}; known: {sorted(REWARDS)}")
+        REWARDS.require(weights)
         self.weights = {k: float(w) * dt for k, w in weights.items() if w != 0.0}
         self.only_positive = only_positive
         self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in self.weights}
