@@ -15,7 +15,6 @@ class DomainRandomizer:
         n, dev = sim.num_worlds, sim.torch_device
         self.friction = torch.ones(n, device=dev)
         self.added_mass = torch.zeros(n, device=dev)
-        self._nominal_friction = sim.field("geom_friction")[:, :, 0].clone()
         self._nominal_base_mass = float(sim.field("body_mass")[0, base_body])
 
     def _uniform(self, n: int, low: float, high: float) -> torch.Tensor:

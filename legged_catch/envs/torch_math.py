@@ -16,10 +16,3 @@ def quat_rotate_inverse(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     """Rotate vectors ``v`` by the inverse of ``q``: world -> body."""
     conj = torch.cat([q[..., :1], -q[..., 1:]], dim=-1)
     return quat_rotate(conj, v)
-
-
-def yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
-    """Quaternions (..., 4) of rotations about z by ``yaw``."""
-    half = 0.5 * yaw
-    zero = torch.zeros_like(half)
-    return torch.stack([torch.cos(half), zero, zero, torch.sin(half)], dim=-1)

@@ -79,14 +79,13 @@ class Simulator:
         self.contact_geom = t(d.contact.geom)
         self.contact_worldid = t(d.contact.worldid)
         self.contact_dist = t(d.contact.dist)
-        self.geom_friction = t(m.geom_friction)
-        self.body_mass = t(m.body_mass)
+        self._fields = {name: t(getattr(m, name)) for name in self.cfg.batched_fields}
 
     def field(self, name: str) -> torch.Tensor:
         """Torch view of a per-world (batched) model field, e.g. ``geom_friction`` (nworld, ngeom, 3)."""
-        if name not in self.cfg.batched_fields:
+        if name not in self._fields:
             raise KeyError(f"model field {name!r} is not batched; batched: {self.cfg.batched_fields}")
-        return wp.to_torch(getattr(self.model, name))
+        return self._fields[name]
 
     # -- stepping ------------------------------------------------------------------------------
     def _launch_scope(self):
