@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -47,6 +48,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--data", type=Path, default=None, help="evaluate these recordings instead of simulating")
     parser.add_argument("--rate-hz", type=float, default=100.0, help="frontend update rate (paper: 100 Hz)")
     parser.add_argument("--json", type=Path, default=None, help="write per-throw results and the table here")
+    parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
     parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
     return parser.parse_args()
 
@@ -57,24 +59,31 @@ def frontend_for(recording: Recording) -> Frontend:
     return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter)))
 
 
-def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float):
-    """Yield (cell index, recording) for per_cell fresh throws in each cell."""
+def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float, save: Path | None):
+    """Yield ([cell index], recording) for per_cell fresh throws in each cell (saved as cell<i>_seed<s>.npz)."""
     base = SimulationConfig()
     base = replace(base, ego_motion=base.ego_motion.scaled(ego_motion_scale))
     for index, cell in enumerate(cells):
         config = replace(base, throw=replace(base.throw, speed_range=(MIN_SPEED, cell.speed_max), deviation_max=cell.deviation_max))
         for offset in range(per_cell):
             recording, _ = simulate_throw(config, seed + index * per_cell + offset)
+            if save is not None:
+                recording.save(save / f"cell{index}_seed{int(recording.seed)}.npz")
             yield [index], recording
 
 
 def stored_recordings(folder: Path, cells):
-    """Yield (indices of every cell the throw falls into, recording) for the npz files in ``folder``."""
+    """Yield (cell indices, recording) for the npz files in ``folder``: the cell named in the file name
+    (as --save writes them), else every cell the throw's speed and aim fall into."""
     paths = sorted(folder.glob("*.npz"))
     if not paths:
         raise SystemExit(f"no .npz recordings in {folder}")
     for path in paths:
         recording = Recording.load(path)
+        named = re.match(r"cell(\d+)_", path.name)
+        if named and int(named.group(1)) < len(cells):
+            yield [int(named.group(1))], recording
+            continue
         inside = [i for i, c in enumerate(cells) if float(recording.speed) < c.speed_max and float(recording.aim_deviation) < c.deviation_max]
         yield inside, recording
 
@@ -103,7 +112,7 @@ def main() -> None:
     if args.throws_per_cell < 1:
         raise SystemExit("--throws-per-cell must be at least 1")
     cells = PAPER_TABLE
-    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, args.ego_motion_scale)
+    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, args.ego_motion_scale, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
     rows = []
