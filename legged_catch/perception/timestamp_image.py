@@ -45,15 +45,34 @@ def compensated_pixels(
 
     ``gyro_rad_s`` is the camera's angular rate in the camera frame (x right, y down, z forward).
     """
-    bearing = camera.normalised_lookup[events.y.astype(np.int64) * camera.width + events.x]
-    xn, yn = bearing[:, 0], bearing[:, 1]
-    dt = ((t_ref_us - events.t_us) * 1e-6).astype(np.float32)
-    ax, ay, az = (np.float32(w) * dt for w in np.asarray(gyro_rad_s, dtype=np.float64))
-    # f' = f - a x f with f = (xn, yn, 1) and a = w * dt (first-order rotation).
-    fx = xn - (ay - az * yn)
-    fy = yn - (az * xn - ax)
-    fz = 1.0 - (ax * yn - ay * xn)
-    return camera.fx * fx / fz + camera.cx, camera.fy * fy / fz + camera.cy
+    pixel = events.y.astype(np.intp)
+    pixel *= camera.width
+    pixel += events.x
+    xn, yn = camera.normalised_x[pixel], camera.normalised_y[pixel]
+    dt = (t_ref_us - events.t_us).astype(np.float32)
+    dt *= np.float32(1e-6)
+    wx, wy, wz = (np.float32(w) for w in np.asarray(gyro_rad_s, dtype=np.float64))
+    # f' = f - (w dt) x f for f = (xn, yn, 1), first order in the rotation; in place, because
+    # at millions of events per second the temporaries cost more than the arithmetic.
+    fz = xn * wy
+    fz -= yn * wx
+    fz *= dt
+    fz += 1.0  # 1 - dt (wx yn - wy xn)
+    fx = yn * wz
+    fx -= wy
+    fx *= dt
+    fx += xn  # xn - dt (wy - wz yn)
+    fy = xn * wz
+    fy -= wx
+    fy *= -dt
+    fy += yn  # yn - dt (wz xn - wx)
+    np.divide(fx, fz, out=fx)
+    np.divide(fy, fz, out=fy)
+    fx *= np.float32(camera.fx)
+    fx += np.float32(camera.cx)
+    fy *= np.float32(camera.fy)
+    fy += np.float32(camera.cy)
+    return fx, fy
 
 
 def mean_timestamp_image(
@@ -76,12 +95,20 @@ def mean_timestamp_image(
     inside = (ui >= 0) & (ui < width) & (vi >= 0) & (vi < height)
     flat = vi[inside] * width + ui[inside]
     t_rel_s = (events.t_us[inside] - t_start_us) * 1e-6
-    count = np.bincount(flat, minlength=width * height).reshape(height, width)
-    sum_t = np.bincount(flat, weights=t_rel_s, minlength=width * height).reshape(height, width)
-    occupied = count > 0
-    mean_t = np.divide(sum_t, count, out=np.zeros_like(sum_t), where=occupied).astype(np.float32)
+    count = np.bincount(flat, minlength=width * height)
+    sum_t = np.bincount(flat, weights=t_rel_s, minlength=width * height)
+    # Read everything back at the events' pixels instead of scanning the image: each occupied
+    # pixel appears count times, so weights 1/count give per-pixel (not per-event) averages.
+    count_at_event = count[flat]
+    mean_at_event = sum_t[flat] / count_at_event
+    pixel_weight = 1.0 / count_at_event
+    # Plain ufunc sums, not BLAS: a threaded BLAS dot costs milliseconds on a loaded CPU.
+    mean_of_image = float((pixel_weight * mean_at_event).sum() / pixel_weight.sum()) if flat.size else 0.0
+    mean_at_event = mean_at_event.astype(np.float32)
     duration_s = (t_end_us - t_start_us) * 1e-6
-    n_occupied = int(np.count_nonzero(occupied))
-    mean_of_image = float(mean_t.sum()) / n_occupied if n_occupied else 0.0
-    rho = (mean_t - np.float32(mean_of_image)) / np.float32(duration_s)
-    return TimestampImage(mean_t_s=mean_t, count=count, rho=rho, duration_s=duration_s)
+    mean_t = np.zeros(width * height, dtype=np.float32)
+    mean_t[flat] = mean_at_event
+    rho = np.full(width * height, -mean_of_image / duration_s, dtype=np.float32)
+    rho[flat] = (mean_at_event - np.float32(mean_of_image)) / np.float32(duration_s)
+    shape = (height, width)
+    return TimestampImage(mean_t_s=mean_t.reshape(shape), count=count.reshape(shape), rho=rho.reshape(shape), duration_s=duration_s)
