@@ -46,10 +46,12 @@ def export_policy(runner, env, task: str, out_dir: Path, name: str = "policy") -
     onnx_path = out_dir / f"{name}.onnx"
     meta = policy_metadata(env, task)
     (out_dir / f"{name}.json").write_text(json.dumps(meta, indent=2))
-    model = onnx.load(str(onnx_path))
+    model = onnx.load(str(onnx_path))  # pulls in weights the exporter may have written beside it
     entry = model.metadata_props.add()
     entry.key, entry.value = METADATA_KEY, json.dumps(meta)
-    onnx.save(model, str(onnx_path))
+    # One self-contained file for the robot PC: the policy is small, so weights stay inline.
+    onnx.save(model, str(onnx_path), save_as_external_data=False)
+    Path(f"{onnx_path}.data").unlink(missing_ok=True)
     return onnx_path, max_abs_difference(runner, env, onnx_path)
 
 

@@ -44,6 +44,7 @@ def test_export_matches_torch_and_embeds_metadata(trained_root, tmp_path, capsys
     out = capsys.readouterr().out
     diff = float(out.split("max abs difference onnxruntime vs torch:")[1].split()[0])
     assert diff < 1e-5
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["policy.json", "policy.onnx"]  # self-contained
     meta = json.loads((tmp_path / "policy.json").read_text())
     model = onnx.load(str(tmp_path / "policy.onnx"))
     embedded = {p.key: p.value for p in model.metadata_props}
