@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from legged_catch.perception.acceptance import AcceptanceConfig, rejection_reason
 from legged_catch.perception.buffers import EventBuffer, ImuBuffer, PoseBuffer
 from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.clustering import ClusteringConfig, ObjectBox, detect_objects
@@ -41,6 +42,7 @@ class FrontendConfig:
     depth: DepthConfig = field(default_factory=DepthConfig)
     ransac: RansacConfig = field(default_factory=RansacConfig)
     throw: ThrowConfig = field(default_factory=ThrowConfig)
+    acceptance: AcceptanceConfig = field(default_factory=AcceptanceConfig)
 
     def __post_init__(self) -> None:
         if not isinstance(self.camera, CameraModel):
@@ -83,6 +85,7 @@ class Frontend:
         self._last_update_us: int | None = None
         self._trajectory: Trajectory | None = None
         self.last_boxes: list[ObjectBox] = []  # for inspection and plots
+        self.last_rejection: str | None = None  # why the latest fit was not published (None: it was)
 
     def push_events(self, x, y, t_us, p) -> None:
         """Add events (pixel x, y; t in microseconds, non-decreasing; p in {0,1} or {-1,1})."""
@@ -144,14 +147,18 @@ class Frontend:
         return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, config.depth)
 
     def _refit(self, T_world_base: np.ndarray) -> None:
+        """Fit the throw's detections; publish the fit and its impact only when plausible."""
         t, points, rotations = self._throw.arrays()
-        trajectory, _ = fit_trajectory(t, points, rotations, self.config.ransac, self._rng, self.config.gravity_world)
+        trajectory, inliers = fit_trajectory(t, points, rotations, self.config.ransac, self._rng, self.config.gravity_world)
         if trajectory is None:
+            self.last_rejection = "no trajectory"
             return
-        self._trajectory = trajectory
         hit = impact_point(trajectory, T_world_base, self.config.gravity_world)
-        if hit is not None:
-            self._median.push(hit[0])
+        impact_base, impact_after_t0_s = (None, None) if hit is None else hit
+        self.last_rejection = rejection_reason(t[inliers], impact_base, impact_after_t0_s, self.config.acceptance)
+        if self.last_rejection is None:
+            self._trajectory = trajectory
+            self._median.push(impact_base)
 
     def _estimate(self, t_end: int, T_world_base: np.ndarray) -> Estimate:
         time_to_impact = None
