@@ -34,8 +34,8 @@ class AcceptanceConfig:
             raise ValueError(f"min_inliers must be >= 2 (a parabola needs two points), got {self.min_inliers}")
         for name in ("min_span_s", "max_impact_distance_m", "max_time_to_impact_s"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite non-negative number, got {value}")
+            if not value >= 0:  # also refuses NaN; inf switches the gate off
+                raise ValueError(f"{name} must be a non-negative number, got {value}")
 
 
 def rejection_reason(

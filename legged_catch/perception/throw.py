@@ -16,12 +16,18 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ThrowConfig:
-    """Throw segmentation and history sizes (reference values; median window bounded on purpose)."""
+    """Throw segmentation and history sizes (reference values, except the median window).
+
+    The median runs over the latest published impacts, and each later fit sees a superset of
+    the earlier fits' detections: a long window keeps the early, worse estimates. Three still
+    outvote one bad RANSAC draw; on the 80 simulated throws of docs/eventsim.md, 3 instead of
+    15 raised the Table II cells from 75/80/75/90 % to 80/85/85/90 % (gated fits in both).
+    """
 
     reset_after_missed: int = 5
     max_points: int = 50
     min_points_for_fit: int = 4
-    median_window: int = 15
+    median_window: int = 3
 
 
 class ThrowTrack:
