@@ -58,9 +58,9 @@ class Estimate:
     """What one update knows about the current throw.
 
     ``impact_point_base``: median-filtered impact point (3,) in the base frame, or None;
-    ``time_to_impact_s``: from the update time, by the latest trajectory, or None;
-    ``trajectory``: world-frame (p0, v0, t0_us) or None; ``detections``: (N, 3) world points of
-    the current throw.
+    ``time_to_impact_s``: from the update time, by the latest published trajectory, or None;
+    ``trajectory``: the latest fit that passed the acceptance gates, world-frame (p0, v0, t0_us),
+    or None; ``detections``: (N, 3) world points of the current throw.
     """
 
     impact_point_base: np.ndarray | None
