@@ -67,14 +67,9 @@ class CameraModel:
         return self.undistort_points(u.ravel(), v.ravel()).astype(np.float32)
 
     @cached_property
-    def normalised_x(self) -> np.ndarray:
-        """Contiguous x column of :attr:`normalised_lookup` (one gather per event)."""
-        return np.ascontiguousarray(self.normalised_lookup[:, 0])
-
-    @cached_property
-    def normalised_y(self) -> np.ndarray:
-        """Contiguous y column of :attr:`normalised_lookup`."""
-        return np.ascontiguousarray(self.normalised_lookup[:, 1])
+    def normalised_complex(self) -> np.ndarray:
+        """:attr:`normalised_lookup` as complex64 x + iy: one gather per event fetches both."""
+        return self.normalised_lookup.view(np.complex64).ravel()
 
     def distort_normalised(self, xy: np.ndarray) -> np.ndarray:
         """Distorted pixel coordinates (N, 2) of normalised undistorted coordinates (N, 2)."""

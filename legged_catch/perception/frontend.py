@@ -21,7 +21,7 @@ from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.impact import MedianImpactFilter, impact_point
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.throw import ThrowConfig, ThrowTrack
-from legged_catch.perception.timestamp_image import mean_timestamp_image
+from legged_catch.perception.timestamp_image import TimestampImager
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, RansacConfig, Trajectory, fit_trajectory
 
 
@@ -79,6 +79,7 @@ class Frontend:
         self._throw = ThrowTrack(config.throw)
         self._median = MedianImpactFilter(config.throw.median_window)
         self._rng = np.random.default_rng(config.ransac.seed)
+        self._imager = TimestampImager(config.camera)
         self._previous_image: np.ndarray | None = None
         self._last_update_us: int | None = None
         self._trajectory: Trajectory | None = None
@@ -129,15 +130,14 @@ class Frontend:
         """Ball centre in the camera frame at ``t_end``, or None."""
         config = self.config
         gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
-        image = mean_timestamp_image(events, config.camera, gyro, t_start, t_end)
+        image = self._imager(events, gyro, t_start, t_end)
         mask, rho = moving_mask(image, gyro, config.segmentation)
-        normalised_t = image.mean_t_s / np.float32(image.duration_s)
-        previous = self._previous_image if self._previous_image is not None else normalised_t
-        self._previous_image = normalised_t
+        previous = self._previous_image if self._previous_image is not None else image.normalised_t
+        self._previous_image = image.normalised_t
         if cv2.countNonZero(mask) == 0:
             self.last_boxes = []
             return None
-        flow_u, flow_v = foreground_flow(previous, normalised_t, mask, config.flow)
+        flow_u, flow_v = foreground_flow(previous, image.normalised_t, mask, config.flow)
         self.last_boxes = detect_objects(mask, rho, flow_u, flow_v, config.clustering)
         if not self.last_boxes:
             return None

@@ -28,6 +28,11 @@ class SegmentationConfig:
     recover_px: int = 2  # give back the object's rim that smoothing against empty pixels erodes
     close_px: int = 4
 
+    @property
+    def margin_px(self) -> int:
+        """How far outside the thresholded pixels the clean-up can read or write."""
+        return self.open_px + 2 * self.recover_px + 2 * self.close_px
+
     def __post_init__(self) -> None:
         if self.smoothing_px < 1 or self.smoothing_px % 2 == 0:
             raise ValueError(f"smoothing_px must be odd and >= 1, got {self.smoothing_px}")
@@ -44,20 +49,38 @@ def rho_threshold(config: SegmentationConfig, gyro_rad_s: np.ndarray) -> float:
 def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> tuple[np.ndarray, np.ndarray]:
     """uint8 mask (1 = independently moving) and the smoothed rho it was thresholded from.
 
-    Smoothing and thresholding run on T itself: rho is affine in T, so the Gaussian of rho is the
-    rho of the Gaussian of T, and ``rho > theta`` is ``T > time_of_rho(theta)``.
+    Smoothing and thresholding run on T / dT itself: rho is T / dT minus a constant, so the
+    Gaussian of rho is the rho of the Gaussian, and ``rho > theta`` is a threshold on T / dT.
+    Only the smoothing and the threshold touch the whole image: the clean-up runs on the box of
+    the thresholded pixels (plus the reach of its kernels), which is all it can change.
     """
-    smoothed_t = image.mean_t_s
+    smoothed = image.normalised_t
     if config.smoothing_px > 1:
         size = (config.smoothing_px, config.smoothing_px)
-        smoothed_t = cv2.GaussianBlur(smoothed_t, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
-    threshold_s = np.float32(image.time_of_rho(rho_threshold(config, gyro_rad_s)))
-    mask = (smoothed_t > threshold_s).astype(np.uint8)
+        smoothed = cv2.GaussianBlur(smoothed, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
+    threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
+    mask = np.greater(smoothed, threshold).view(np.uint8)
+    left, top, width, height = cv2.boundingRect(mask)
+    if width and height:
+        margin = config.margin_px
+        rows = slice(max(0, top - margin), top + height + margin)
+        columns = slice(max(0, left - margin), left + width + margin)
+        cleaned = clean_mask(mask[rows, columns], image.normalised_t[rows, columns] > threshold, config)
+        mask = np.zeros_like(mask)
+        mask[rows, columns] = cleaned
+    if smoothed is image.normalised_t:
+        return mask, image.rho_of(smoothed)
+    smoothed -= np.float32(image.mean_of_occupied)  # rho in place: the smoothed image is ours
+    return mask, smoothed
+
+
+def clean_mask(mask: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """Open, give back the rim (pixels whose own T passes, ``above_threshold``), close."""
     if config.open_px > 1:
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((config.open_px, config.open_px), np.uint8))
     if config.recover_px > 0:
         grown = cv2.dilate(mask, np.ones((2 * config.recover_px + 1,) * 2, np.uint8))
-        mask = grown & (image.mean_t_s > threshold_s).astype(np.uint8)
+        mask = grown & above_threshold.view(np.uint8)
     if config.close_px > 1:
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((config.close_px, config.close_px), np.uint8))
-    return mask, image.rho_of_time(smoothed_t)
+    return mask

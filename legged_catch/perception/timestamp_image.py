@@ -4,8 +4,8 @@ Each event's undistorted bearing is rotated by the mean gyro rate over the buffe
 the window, ``f' = (I - [w]x (t_end - t_i)) f``, and projected into the rectified image. Events
 of the static background then pile up on the same pixels from the whole window (mean timestamp
 near the window's middle), while an independently moving object leaves pixels whose mean
-timestamp is late, so ``rho = (T - mean(T)) / dT`` singles it out. Both sums are one
-``np.bincount`` each, so the cost is linear in the number of events.
+timestamp is late, so ``rho = (T - mean(T)) / dT`` singles it out. The per-pixel sums are one
+scattered add per event, so the cost is linear in the number of events.
 """
 
 from __future__ import annotations
@@ -20,18 +20,29 @@ from legged_catch.perception.events import EventPacket
 
 @dataclass(frozen=True)
 class TimestampImage:
-    """Per-pixel mean timestamp T (seconds since the window start, 0 where empty) and event count.
+    """Per-pixel mean timestamp as a fraction of the window (0 = window start, 1 = end; 0 where empty).
 
-    rho is ``(T - mean of T over occupied pixels) / dT`` on the whole image, so empty pixels read
-    as old (rho = -mean / dT): smoothing then suppresses sparse background events and keeps the
-    dense, recent footprint of a moving object. rho is affine in T, so thresholds on rho are
-    applied to T directly (:meth:`time_of_rho`) and the rho image is only built on request.
+    Kept normalised because everything downstream wants it so: rho is ``T / dT - mean`` (one
+    subtraction), thresholds on rho are thresholds on T / dT (:meth:`normalised_t_of_rho`), and
+    the flow runs on T / dT. Empty pixels read as old (rho = -mean): smoothing then suppresses
+    sparse background events and keeps the dense, recent footprint of a moving object.
     """
 
-    mean_t_s: np.ndarray
-    count: np.ndarray
-    mean_of_occupied_s: float
+    normalised_t: np.ndarray  # (height, width) float32
+    event_pixel: np.ndarray  # flat pixel of each event; width * height for events warped outside
+    mean_of_occupied: float  # mean of normalised_t over the occupied pixels
     duration_s: float
+
+    @property
+    def mean_t_s(self) -> np.ndarray:
+        """T(x) in seconds since the window start (float32, 0 where empty)."""
+        return self.normalised_t * np.float32(self.duration_s)
+
+    @property
+    def count(self) -> np.ndarray:
+        """Number of (compensated) events per pixel."""
+        height, width = self.normalised_t.shape
+        return np.bincount(self.event_pixel, minlength=height * width + 1)[:-1].reshape(height, width)
 
     @property
     def occupied(self) -> np.ndarray:
@@ -41,15 +52,15 @@ class TimestampImage:
     @property
     def rho(self) -> np.ndarray:
         """The normalised image (T - mean T) / dT (float32, whole image)."""
-        return self.rho_of_time(self.mean_t_s)
+        return self.rho_of(self.normalised_t)
 
-    def rho_of_time(self, t_s: np.ndarray) -> np.ndarray:
-        """rho for (smoothed) mean timestamps ``t_s``."""
-        return (t_s - np.float32(self.mean_of_occupied_s)) * np.float32(1.0 / self.duration_s)
+    def rho_of(self, normalised_t: np.ndarray) -> np.ndarray:
+        """rho of (smoothed) normalised timestamps."""
+        return normalised_t - np.float32(self.mean_of_occupied)
 
-    def time_of_rho(self, rho: float) -> float:
-        """The mean timestamp whose rho is ``rho``."""
-        return self.mean_of_occupied_s + rho * self.duration_s
+    def normalised_t_of_rho(self, rho: float) -> float:
+        """The normalised timestamp whose rho is ``rho``."""
+        return self.mean_of_occupied + rho
 
 
 def compensated_pixels(
@@ -62,7 +73,8 @@ def compensated_pixels(
     pixel = events.y.astype(np.intp)
     pixel *= camera.width
     pixel += events.x
-    xn, yn = camera.normalised_x[pixel], camera.normalised_y[pixel]
+    bearing = camera.normalised_complex[pixel]
+    xn, yn = bearing.real, bearing.imag
     dt = (t_ref_us - events.t_us).astype(np.float32)
     dt *= np.float32(1e-6)
     wx, wy, wz = (np.float32(w) for w in np.asarray(gyro_rad_s, dtype=np.float64))
@@ -89,6 +101,56 @@ def compensated_pixels(
     return fx, fy
 
 
+class TimestampImager:
+    """Builds :class:`TimestampImage` s for one camera, reusing one per-pixel accumulator.
+
+    The per-pixel sums live in a preallocated complex64 image (real: sum of timestamps, imag:
+    event count), so accumulating, reading back and clearing are one random access per event
+    each and nothing of image size is allocated or zeroed per window except the result.
+    """
+
+    def __init__(self, camera: CameraModel) -> None:
+        self.camera = camera
+        self._sums = np.zeros(camera.width * camera.height + 1, dtype=np.complex64)  # + one bin for outside
+
+    def __call__(self, events: EventPacket, gyro_rad_s: np.ndarray, t_start_us: int, t_end_us: int) -> TimestampImage:
+        """T(x) of ``events`` in [t_start_us, t_end_us], compensated with the mean ``gyro_rad_s``."""
+        if t_end_us <= t_start_us:
+            raise ValueError(f"window must have positive length, got [{t_start_us}, {t_end_us}] us")
+        width, height = self.camera.width, self.camera.height
+        n_pixels = width * height
+        u, v = compensated_pixels(events, self.camera, gyro_rad_s, t_end_us)
+        flat = np.rint(v, out=v).astype(np.intp)
+        column = np.rint(u, out=u).astype(np.intp)
+        # One unsigned comparison per axis also catches negative coordinates.
+        inside = flat.view(np.uintp) < height
+        inside &= column.view(np.uintp) < width
+        flat *= width
+        flat += column
+        # Events warped out of the image go to one extra bin instead of being compacted away.
+        np.putmask(flat, ~inside, n_pixels)
+        sample = np.empty(flat.size, dtype=np.complex64)
+        np.multiply(events.t_us - t_start_us, 1.0 / (t_end_us - t_start_us), out=sample.real, casting="same_kind")
+        sample.imag = 1.0
+        np.add.at(self._sums, flat, sample)
+        # Read everything back at the events' pixels instead of scanning the image, and clear.
+        totals = self._sums[flat]
+        self._sums[flat] = 0
+        mean_at_event = totals.real / totals.imag
+        # Each occupied pixel appears count times, so weights 1/count give per-pixel averages.
+        pixel_weight = np.divide(inside, totals.imag, dtype=np.float32)
+        # Plain ufunc sums, not BLAS: a threaded BLAS dot costs milliseconds on a loaded CPU.
+        total_weight = pixel_weight.sum(dtype=np.float64)
+        weighted = pixel_weight * mean_at_event
+        mean_of_image = float(weighted.sum(dtype=np.float64) / total_weight) if total_weight > 0 else 0.0
+        image = np.zeros(n_pixels + 1, dtype=np.float32)
+        image[flat] = mean_at_event
+        return TimestampImage(
+            normalised_t=image[:n_pixels].reshape(height, width), event_pixel=flat,
+            mean_of_occupied=mean_of_image, duration_s=(t_end_us - t_start_us) * 1e-6,
+        )
+
+
 def mean_timestamp_image(
     events: EventPacket,
     camera: CameraModel,
@@ -98,34 +160,7 @@ def mean_timestamp_image(
 ) -> TimestampImage:
     """Build T(x) of ``events`` in [t_start_us, t_end_us], compensated with the mean ``gyro_rad_s``.
 
-    Pass a zero rate to get the uncompensated image.
+    Pass a zero rate to get the uncompensated image. For a stream of windows keep one
+    :class:`TimestampImager` instead, which reuses its accumulator.
     """
-    if t_end_us <= t_start_us:
-        raise ValueError(f"window must have positive length, got [{t_start_us}, {t_end_us}] us")
-    width, height = camera.width, camera.height
-    u, v = compensated_pixels(events, camera, gyro_rad_s, t_end_us)
-    ui = np.rint(u).astype(np.int32)
-    vi = np.rint(v).astype(np.int32)
-    inside = (ui >= 0) & (ui < width) & (vi >= 0) & (vi < height)
-    # Events warped out of the image go to one extra bin instead of being compacted away.
-    n_pixels = width * height
-    flat = vi * width + ui
-    flat[~inside] = n_pixels
-    t_rel_s = (events.t_us - t_start_us) * 1e-6
-    count = np.bincount(flat, minlength=n_pixels + 1)
-    sum_t = np.bincount(flat, weights=t_rel_s, minlength=n_pixels + 1)
-    # Read everything back at the events' pixels instead of scanning the image: each occupied
-    # pixel appears count times, so weights 1/count give per-pixel (not per-event) averages.
-    count_at_event = count[flat]
-    mean_at_event = (sum_t[flat] / count_at_event).astype(np.float32)
-    pixel_weight = inside / count_at_event
-    # Plain ufunc sums, not BLAS: a threaded BLAS dot costs milliseconds on a loaded CPU.
-    total_weight = pixel_weight.sum()
-    mean_of_image = float((pixel_weight * mean_at_event).sum() / total_weight) if total_weight > 0 else 0.0
-    mean_t = np.zeros(n_pixels + 1, dtype=np.float32)
-    mean_t[flat] = mean_at_event
-    shape = (height, width)
-    return TimestampImage(
-        mean_t_s=mean_t[:n_pixels].reshape(shape), count=count[:n_pixels].reshape(shape),
-        mean_of_occupied_s=mean_of_image, duration_s=(t_end_us - t_start_us) * 1e-6,
-    )
+    return TimestampImager(camera)(events, gyro_rad_s, t_start_us, t_end_us)
