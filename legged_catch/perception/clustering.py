@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import sklearn
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 from sklearn.cluster import DBSCAN
 
 
@@ -109,6 +111,10 @@ def cluster_components(components: Components, config: ClusteringConfig) -> np.n
     if components.sizes.size == 1:  # the common case of the ball alone: DBSCAN's answer is known
         return np.array([0 if config.min_samples <= 1 else -1])
     cost = cluster_cost(components.rects, components.flows, components.rhos, config)
+    if config.min_samples <= 1:
+        # Every component is then a core point, so DBSCAN's clusters are the connected
+        # components of the eps-graph (same labels, in the same order), at a tenth of the cost.
+        return connected_components(csr_matrix(cost <= config.eps), directed=False)[1]
     # Inputs are validated already; sklearn's per-call checks would cost more than DBSCAN itself.
     with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
         return DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)

@@ -86,3 +86,19 @@ def test_single_component_matches_dbscan():
     components = find_components(mask, zeros, zeros, zeros, max_components=64)
     assert cluster_components(components, ClusteringConfig()).tolist() == [0]
     assert cluster_components(components, ClusteringConfig(min_samples=2)).tolist() == [-1]
+
+
+def test_eps_graph_shortcut_matches_dbscan():
+    from sklearn.cluster import DBSCAN
+
+    from legged_catch.perception.clustering import Components
+
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        k = int(rng.integers(2, 30))
+        corners = rng.uniform(0, 200, (k, 2))
+        rects = np.column_stack([corners, corners + rng.uniform(1, 20, (k, 2))])
+        components = Components(rects, rng.normal(0, 5, (k, 2)), rng.uniform(-0.5, 0.5, k), np.ones(k), np.zeros((0, 2)), np.zeros(0, int))
+        cost = cluster_cost(rects, components.flows, components.rhos, ClusteringConfig())
+        expected = DBSCAN(eps=16.0, min_samples=1, metric="precomputed").fit_predict(cost)
+        assert cluster_components(components, ClusteringConfig()).tolist() == expected.tolist()
