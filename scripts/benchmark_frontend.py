@@ -36,8 +36,11 @@ def parse_args() -> argparse.Namespace:
     return parser.parse_args()
 
 
-def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float):
-    """Simulate the scene with a background texture fine enough to give about ``rate_ev_s``."""
+def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float, probes: dict):
+    """Simulate the scene with a background texture fine enough to give about ``rate_ev_s``.
+
+    ``probes`` caches the streams simulated per texture frequency, shared between rates.
+    """
     print(f"simulating {args.duration_s:.2f} s at 640x480 for {rate_ev_s / 1e6:.1f} Mev/s ...", flush=True)
     scene = SyntheticScene(
         camera, duration_s=args.duration_s, gyro_rad_s=tuple(args.gyro),
@@ -49,7 +52,9 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float)
     streams = {}
 
     def simulate_rate(frequency: float) -> float:
-        events = simulate_events(SyntheticScene(**{**scene.__dict__, "texture_frequency": frequency}))
+        if frequency not in probes:
+            probes[frequency] = simulate_events(SyntheticScene(**{**scene.__dict__, "texture_frequency": frequency}))
+        events = probes[frequency]
         print(f"  texture {frequency:.0f} /rad -> {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         streams[abs(events.rate_ev_s - rate_ev_s)] = events
         return events.rate_ev_s
@@ -64,16 +69,19 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float)
 
 
 def time_updates(events, window_us: int, step_us: int, camera: CameraModel):
-    """Per-step wall and CPU time (s) of push_events + update over ``events``, and the fraction
-    of updates that had a ball track.
+    """Per-step wall and CPU time (s) of push_events + update over ``events``, and per step
+    whether that update detected the ball itself (its window gave a new detection).
 
     CPU time (``time.thread_time``) is the one-core cost even when other processes share the
-    machine; wall time includes being descheduled.
+    machine; wall time includes being descheduled. A detection is counted only in the update
+    that made it: ``estimate.detections`` keeps the throw's points for several updates after
+    the ball was last seen, so a non-empty list does not mean the ball was found in this window.
     """
     x, y, t, p = events.x, events.y, events.t_us, events.p
     frontend = Frontend(FrontendConfig(camera=camera, window_us=window_us))
     frontend.push_pose(0, np.eye(4), np.eye(4))
     wall, cpu, detected = [], [], []
+    last_point = None
     bounds = np.searchsorted(t, np.arange(0, t[-1] + step_us, step_us), side="right")
     for k in range(1, bounds.size):
         t_now = k * step_us
@@ -81,31 +89,37 @@ def time_updates(events, window_us: int, step_us: int, camera: CameraModel):
         start, start_cpu = time.perf_counter(), time.thread_time()
         frontend.push_events(x[bounds[k - 1] : bounds[k]], y[bounds[k - 1] : bounds[k]], t[bounds[k - 1] : bounds[k]], p[bounds[k - 1] : bounds[k]])
         estimate = frontend.update(t_now)
+        elapsed, elapsed_cpu = time.perf_counter() - start, time.thread_time() - start_cpu
+        point = estimate.detections[-1] if len(estimate.detections) else None
+        new_detection = point is not None and (last_point is None or not np.array_equal(point, last_point))
+        last_point = point
         if t_now >= window_us:  # only full windows
-            wall.append(time.perf_counter() - start)
-            cpu.append(time.thread_time() - start_cpu)
-            detected.append(len(estimate.detections) > 0)
-    return np.asarray(wall), np.asarray(cpu), float(np.mean(detected))
+            wall.append(elapsed)
+            cpu.append(elapsed_cpu)
+            detected.append(new_detection)
+    return np.asarray(wall), np.asarray(cpu), np.asarray(detected)
 
 
 def main() -> None:
     args = parse_args()
     cv2.setNumThreads(args.threads)
     camera = CameraModel.dvxplorer_reference()
-    rows = []
+    rows, probes = [], {}
     for rate in args.rates:
-        events = make_stream(args, camera, rate * 1e6)
+        events = make_stream(args, camera, rate * 1e6, probes)
         print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         for window_ms in args.windows_ms:
-            wall, cpu, tracked = time_updates(events, int(window_ms * 1e3), int(args.step_ms * 1e3), camera)
+            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(args.step_ms * 1e3), camera)
             cpu_ms, wall_ms = np.median(cpu) * 1e3, np.median(wall) * 1e3
-            rows.append((events.rate_ev_s / 1e6, window_ms, events.rate_ev_s * window_ms * 1e-3, cpu_ms, np.percentile(cpu, 90) * 1e3, wall_ms, cpu_ms / window_ms, tracked, cpu.size))
+            detected_ms = np.median(cpu[detected]) * 1e3 if detected.any() else float("nan")
+            rows.append((events.rate_ev_s / 1e6, window_ms, events.rate_ev_s * window_ms * 1e-3, cpu_ms, np.percentile(cpu, 90) * 1e3,
+                         detected_ms, wall_ms, cpu_ms / window_ms, detected.mean(), cpu.size))
             print(f"  {rate:.1f} Mev/s, {window_ms:.0f} ms window: median CPU {cpu_ms:.2f} ms, wall {wall_ms:.2f} ms", flush=True)
     print()
-    print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p90 ms | wall median ms | CPU median / window | ball tracked | updates |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for rate, window_ms, n_events, cpu_ms, p90_ms, wall_ms, ratio, tracked, n in rows:
-        print(f"| {rate:.1f} | {window_ms:.0f} | {n_events:.0f} | {cpu_ms:.2f} | {p90_ms:.2f} | {wall_ms:.2f} | {ratio:.3f} | {tracked:.0%} | {n} |")
+    print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p90 ms | CPU median, ball found ms | wall median ms | CPU median / window | ball found | updates |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for rate, window_ms, n_events, cpu_ms, p90_ms, detected_ms, wall_ms, ratio, found, n in rows:
+        print(f"| {rate:.1f} | {window_ms:.0f} | {n_events:.0f} | {cpu_ms:.2f} | {p90_ms:.2f} | {detected_ms:.2f} | {wall_ms:.2f} | {ratio:.3f} | {found:.0%} | {n} |")
 
 
 if __name__ == "__main__":
