@@ -68,10 +68,7 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         cleaned = clean_mask(mask[rows, columns], image.normalised_t[rows, columns] > threshold, config)
         mask = np.zeros_like(mask)
         mask[rows, columns] = cleaned
-    if smoothed is image.normalised_t:
-        return mask, image.rho_of(smoothed)
-    smoothed -= np.float32(image.mean_of_occupied)  # rho in place: the smoothed image is ours
-    return mask, smoothed
+    return mask, image.rho_of(smoothed, out=None if smoothed is image.normalised_t else smoothed)
 
 
 def clean_mask(mask: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:

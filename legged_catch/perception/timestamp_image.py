@@ -54,9 +54,9 @@ class TimestampImage:
         """The normalised image (T - mean T) / dT (float32, whole image)."""
         return self.rho_of(self.normalised_t)
 
-    def rho_of(self, normalised_t: np.ndarray) -> np.ndarray:
-        """rho of (smoothed) normalised timestamps."""
-        return normalised_t - np.float32(self.mean_of_occupied)
+    def rho_of(self, normalised_t: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """rho of (smoothed) normalised timestamps; ``out=normalised_t`` converts in place."""
+        return np.subtract(normalised_t, np.float32(self.mean_of_occupied), out=out)
 
     def normalised_t_of_rho(self, rho: float) -> float:
         """The normalised timestamp whose rho is ``rho``."""
