@@ -17,49 +17,11 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-import torch
-
 from legged_catch.registry import task_registry
 from legged_catch.training.cli import add_checkpoint_args, add_task_args, default_device
 from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
-
-
-def evaluate(env, policy, delay_s: float = 1.0, seconds: float | None = None) -> dict:
-    """Run ``policy`` on ``env`` for one episode per world; collect distances and falls."""
-    n, dev = env.num_envs, env.device
-    steps = int(round((seconds or env.max_episode_length_s) / env.dt))
-    delay = int(round(delay_s / env.dt))
-    since_change = torch.zeros(n, dtype=torch.long, device=dev)
-    last_target = env.target_pos_w.clone()
-    first_episode = torch.ones(n, dtype=torch.bool, device=dev)
-    fell = torch.zeros(n, dtype=torch.bool, device=dev)
-    env.episode_length_buf[:] = 0
-    samples, distance_trace = [], []
-    obs = env.get_observations()
-    with torch.inference_mode():
-        for _ in range(steps):
-            obs, _, dones, extras = env.step(policy(obs["policy"]))
-            falls = dones & ~extras["time_outs"]
-            fell |= falls & first_episode
-            first_episode &= ~dones
-            changed = (env.target_pos_w - last_target).norm(dim=1) > 1e-6
-            since_change = torch.where(changed | dones, torch.zeros_like(since_change), since_change + 1)
-            last_target = env.target_pos_w.clone()
-            dist = (env.net_pos_w - env.target_pos_w).norm(dim=1)
-            distance_trace.append(dist.mean().item())
-            take = (since_change == delay) & first_episode
-            samples.append(dist[take].cpu())
-    d = torch.cat(samples).numpy() if samples else np.zeros(0)
-    return {
-        "num_envs": n, "seconds": steps * env.dt, "delay_s": delay_s, "num_samples": int(d.size),
-        "mean_distance_m": float(d.mean()) if d.size else float("nan"),
-        "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
-        "fall_rate": float(fell.float().mean().item()),
-        "health": dict(env.unhealthy_counts),
-        "mean_distance_trace_m": distance_trace,
-    }
+from legged_catch.training.tracking import evaluate
 
 
 def main(argv=None) -> int:

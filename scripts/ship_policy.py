@@ -4,68 +4,72 @@
     python scripts/train.py --num_envs 4096 --max_iterations 1000 --seed 1 --run_name shipped
     python scripts/ship_policy.py --load_run -1 --out resources/policies/anymal_c_catch
 
-Writes into --out: model.pt (the checkpoint), policy.onnx and policy.json (export_onnx.py, checked
-against torch), metrics.json (evaluate_tracking.py on --eval_envs envs, plus the training time
-read from the run's TensorBoard events) and learning_curve.png (plot_training.py).
+Writes into --out: model.pt (the checkpoint), policy.onnx and policy.json (checked against torch
+like export_onnx.py), metrics.json (the tracking evaluation of evaluate_tracking.py on --eval_envs
+envs, plus iterations and training time from the run's TensorBoard events) and learning_curve.png.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import shutil
 import sys
 from pathlib import Path
 
-from legged_catch import ROOT_DIR
-from legged_catch.training.cli import add_checkpoint_args
+from legged_catch import RESOURCES_DIR
+from legged_catch.registry import task_registry
+from legged_catch.training.cli import add_checkpoint_args, default_device
+from legged_catch.training.curves import load_scalars, plot
+from legged_catch.training.export import export_policy
+from legged_catch.training.policies import actor_policy
+from legged_catch.training.runner import make_runner
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
+from legged_catch.training.tracking import evaluate
 
-SCRIPTS = Path(__file__).resolve().parent
-
-
-def _script(name: str):
-    spec = importlib.util.spec_from_file_location(f"scripts_{name}", SCRIPTS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+TOLERANCE = 1e-5
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--task", default="anymal_c_catch")
+    p.add_argument("--task", default="anymal_c_catch", choices=task_registry.names())
     add_checkpoint_args(p)
     p.add_argument("--log_root", default=str(LOG_ROOT))
-    p.add_argument("--out", default=str(ROOT_DIR / "resources" / "policies" / "anymal_c_catch"))
+    p.add_argument("--out", default=str(RESOURCES_DIR / "policies" / "anymal_c_catch"))
     p.add_argument("--device", default=None)
-    p.add_argument("--eval_envs", type=int, default=1024)
+    p.add_argument("--eval_envs", type=int, default=1024, help="worlds for the tracking evaluation")
     args = p.parse_args(argv)
+    device = args.device or default_device()
     run = find_run(args.task, args.load_run, root=Path(args.log_root))
     ckpt = find_checkpoint(run, args.checkpoint)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+
+    env_cfg, runner_cfg = task_registry.make_cfgs(args.task, {"env": {"num_envs": args.eval_envs},
+                                                             "domain_rand": {"push_robots": False}})
+    env = task_registry.make_env(args.task, env_cfg, device)
+    runner = make_runner(env, runner_cfg, None, device)
+    runner.load(str(ckpt), map_location=device)
     shutil.copy(ckpt, out / "model.pt")
-    common = ["--task", args.task, "--log_root", args.log_root, "--load_run", str(run),
-              "--checkpoint", str(args.checkpoint)] + (["--device", args.device] if args.device else [])
-    if _script("export_onnx").main(common + ["--out", str(out)]) != 0:
+    onnx_path, diff = export_policy(runner, env, args.task, out)
+    print(f"exported {onnx_path}: max abs difference onnxruntime vs torch {diff:.3e}")
+    if diff >= TOLERANCE:
+        print("error: ONNX output differs from torch beyond tolerance", file=sys.stderr)
         return 1
-    metrics_path = out / "metrics.json"
-    _script("evaluate_tracking").main(common + ["--num_envs", str(args.eval_envs), "--json", str(metrics_path)])
-    metrics = json.loads(metrics_path.read_text())
-    metrics.pop("mean_distance_trace_m", None)
+
+    metrics = evaluate(env, actor_policy(runner, device))
+    metrics.pop("mean_distance_trace_m")
+    metrics.update({"checkpoint": ckpt.name, "run": run.name, "device": device, "onnx_max_abs_diff": diff})
     events = sorted(run.glob("events.out.tfevents*"))
-    plot = _script("plot_training")
     if events:
-        scalars = plot.load_scalars(events[-1])
-        plot.plot(scalars, out / "learning_curve.png", f"{args.task}: {run.name}")
-        wall = scalars.get("Train/mean_reward/time")
-        if wall:
-            metrics["training_wall_time_s"] = float(max(wall[0]))
+        scalars = load_scalars(events[-1])
+        plot(scalars, out / "learning_curve.png", f"{args.task}: {run.name}")
         metrics["training_iterations"] = int(max(scalars["Train/mean_reward"][0])) + 1
-    metrics.update({"checkpoint": ckpt.name, "run": run.name})
-    metrics_path.write_text(json.dumps(metrics, indent=2))
-    print(f"shipped {ckpt} -> {out}")
+        if "Train/mean_reward/time" in scalars:  # rsl-rl logs this series against seconds of training
+            metrics["training_wall_time_s"] = float(max(scalars["Train/mean_reward/time"][0]))
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    print(f"mean distance {metrics['mean_distance_m']:.4f} m, p95 {metrics['p95_distance_m']:.4f} m, "
+          f"fall rate {metrics['fall_rate']:.3f} -> {out}")
     return 0
 
 

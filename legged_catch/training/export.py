@@ -16,6 +16,8 @@ import onnx
 import onnxruntime as ort
 import torch
 
+from legged_catch.training.policies import actor_policy
+
 METADATA_KEY = "legged_catch"
 FORMAT_VERSION = 1
 
@@ -61,7 +63,7 @@ def max_abs_difference(runner, env, onnx_path: Path, samples: int = 256) -> floa
     rand = torch.randn(samples, obs.shape[1]) * obs.std(dim=0, keepdim=True).clamp(min=0.1)
     x = torch.cat([obs, rand]).float()
     with torch.inference_mode():
-        expected = runner.alg.get_policy().as_onnx(verbose=False).cpu().eval()(x).numpy()
+        expected = actor_policy(runner, "cpu")(x).numpy()
     session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
     got = np.concatenate([session.run(None, {"obs": row[None].numpy()})[0] for row in x])
     return float(np.max(np.abs(got - expected)))

@@ -11,14 +11,18 @@ import torch
 Policy = Callable[[torch.Tensor], torch.Tensor]
 
 
+def actor_policy(runner, device: str) -> Policy:
+    """The runner's deterministic actor on concatenated policy observations (what ONNX exports)."""
+    return runner.alg.get_policy().as_onnx(verbose=False).to(device).eval()
+
+
 def load_checkpoint_policy(env, runner_cfg, checkpoint: Path, device: str) -> Policy:
     """Deterministic actor of a checkpoint, called on the policy observation group."""
     from legged_catch.training.runner import make_runner
 
     runner = make_runner(env, runner_cfg, None, device)
     runner.load(str(checkpoint), map_location=device)
-    actor = runner.alg.get_policy().as_onnx(verbose=False).to(device).eval()
-    return lambda obs: actor(obs)
+    return actor_policy(runner, device)
 
 
 def load_onnx_policy(path: Path, obs_size: int) -> Policy:
