@@ -31,7 +31,7 @@ setup(
     python_requires=">=3.10",
     install_requires=ONBOARD + SIM,
     extras_require={
-        "test": ["pytest>=8", "aedat>=2.0"],
+        "test": ["pytest>=8", "aedat>=2.0", "dv-processing>=2.0"],  # real AEDAT4 files in the tests
         "aedat": ["aedat>=2.0"],
     },
     include_package_data=True,

@@ -86,8 +86,32 @@ def test_aedat4_reader_converts_units(tmp_path, monkeypatch):
 
 
 def test_aedat4_with_the_real_decoder_rejects_garbage(tmp_path):
-    pytest.importorskip("aedat")
     path = tmp_path / "broken.aedat4"
     path.write_bytes(b"not an aedat file")
     with pytest.raises(EventInputError, match="not a readable AEDAT4 file"):
         read_events(path)
+
+
+def test_aedat4_written_by_dv_processing_reads_back(tmp_path):
+    """A real AEDAT4 file (iniVation's own writer) with an event and an IMU stream, through the aedat decoder."""
+    import dv_processing as dv
+
+    path = tmp_path / "real.aedat4"
+    config = dv.io.MonoCameraWriter.Config("DVXplorer_test")
+    config.addEventStream((640, 480))
+    config.addImuStream()
+    writer = dv.io.MonoCameraWriter(str(path), config)
+    events = dv.EventStore()
+    for t, x, y, p in [(1000, 10, 20, True), (1500, 639, 479, False), (2000, 0, 0, True)]:
+        events.push_back(t, x, y, p)
+    writer.writeEvents(events)
+    # timestamp, temperature, accelerometer xyz [g], gyroscope xyz [deg/s], magnetometer xyz
+    writer.writeImu(dv.IMU(1200, 25.0, 0.0, 0.0, 1.0, 90.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    del writer  # closes the file
+    recording = read_events(path)
+    assert (recording.width, recording.height) == (640, 480)
+    assert recording.x.tolist() == [10, 639, 0] and recording.y.tolist() == [20, 479, 0]
+    assert recording.t_us.tolist() == [1000, 1500, 2000] and recording.p.tolist() == [1, 0, 1]
+    assert recording.imu_t_us.tolist() == [1200]
+    np.testing.assert_allclose(recording.imu_gyro_rad_s, [[np.pi / 2, 0.0, 0.0]], rtol=1e-6)
+    np.testing.assert_allclose(recording.imu_acc_m_s2, [[0.0, 0.0, 9.80665]], rtol=1e-6)
