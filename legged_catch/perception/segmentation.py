@@ -1,9 +1,13 @@
 """Moving-pixel mask: smoothed rho above the adaptive threshold theta0 + theta1 * |w|, cleaned up.
 
 The threshold grows with the angular rate because a faster rotation leaves a larger residual
-after first-order compensation (paper Sec. IV-A). A small Gaussian over rho (where empty pixels
-count as old) removes sparse events before thresholding; opening removes isolated noise pixels
-and closing fills the holes inside the object.
+after first-order compensation (paper Sec. IV-A). A small Gaussian over rho removes sparse events
+before thresholding; opening removes isolated noise pixels and closing fills the holes inside the
+object.
+
+The threshold is capped at ``theta_max``: rho cannot exceed 1 - mean T (about 0.5), so at the
+reference slope a rotation of 0.4 rad/s (a trotting or swaying robot) asks for rho > 0.4 and only
+a sliver of the ball's newest pixels passes, which the smoothing and the opening then remove.
 """
 
 from __future__ import annotations
@@ -22,6 +26,9 @@ class SegmentationConfig:
 
     theta0: float = 0.2
     theta1: float = 0.5  # per rad/s of mean angular rate
+    # Cap (not in the reference code): rho reaches at most 1 - mean, about 0.5; a threshold
+    # near that keeps too little of the ball. 0.3 = the reference threshold at 0.2 rad/s. inf = off.
+    theta_max: float = 0.3
     smoothing_px: int = 7  # Gaussian taps before thresholding (odd; 1 = off)
     smoothing_sigma_px: float = 1.0
     open_px: int = 3
@@ -36,14 +43,16 @@ class SegmentationConfig:
     def __post_init__(self) -> None:
         if self.smoothing_px < 1 or self.smoothing_px % 2 == 0:
             raise ValueError(f"smoothing_px must be odd and >= 1, got {self.smoothing_px}")
+        if not self.theta_max >= self.theta0:  # also rejects NaN
+            raise ValueError(f"theta_max must be >= theta0 ({self.theta0}), got {self.theta_max}")
         for name in ("open_px", "close_px"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 
 def rho_threshold(config: SegmentationConfig, gyro_rad_s: np.ndarray) -> float:
-    """theta0 + theta1 * |w| for the buffer's mean angular rate."""
-    return config.theta0 + config.theta1 * float(np.linalg.norm(gyro_rad_s))
+    """theta0 + theta1 * |w| for the buffer's mean angular rate, at most ``theta_max``."""
+    return min(config.theta0 + config.theta1 * float(np.linalg.norm(gyro_rad_s)), config.theta_max)
 
 
 def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> tuple[np.ndarray, np.ndarray]:
