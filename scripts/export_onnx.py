@@ -16,11 +16,10 @@ from pathlib import Path
 
 from legged_catch.registry import task_registry
 from legged_catch.training.cli import add_checkpoint_args, default_device
-from legged_catch.training.export import export_policy
+from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.runner import make_runner
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
 
-TOLERANCE = 1e-5
 
 
 def main(argv=None) -> int:
@@ -42,8 +41,8 @@ def main(argv=None) -> int:
     out = Path(args.out) if args.out else run / "exported"
     onnx_path, diff = export_policy(runner, env, args.task, out, args.name)
     print(f"exported {ckpt} -> {onnx_path} (+ {args.name}.json)")
-    print(f"max abs difference onnxruntime vs torch: {diff:.3e} (tolerance {TOLERANCE:.0e})")
-    if diff >= TOLERANCE:
+    print(f"max abs difference onnxruntime vs torch: {diff:.3e} (tolerance {ONNX_TOLERANCE:.0e})")
+    if diff >= ONNX_TOLERANCE:
         print("error: ONNX output differs from torch beyond tolerance", file=sys.stderr)
         return 1
     return 0

@@ -21,13 +21,12 @@ from legged_catch import RESOURCES_DIR
 from legged_catch.registry import task_registry
 from legged_catch.training.cli import add_checkpoint_args, default_device
 from legged_catch.training.curves import load_scalars, plot
-from legged_catch.training.export import export_policy
+from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.policies import actor_policy
 from legged_catch.training.runner import make_runner
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
 from legged_catch.training.tracking import evaluate
 
-TOLERANCE = 1e-5
 
 
 def main(argv=None) -> int:
@@ -53,7 +52,7 @@ def main(argv=None) -> int:
     shutil.copy(ckpt, out / "model.pt")
     onnx_path, diff = export_policy(runner, env, args.task, out)
     print(f"exported {onnx_path}: max abs difference onnxruntime vs torch {diff:.3e}")
-    if diff >= TOLERANCE:
+    if diff >= ONNX_TOLERANCE:
         print("error: ONNX output differs from torch beyond tolerance", file=sys.stderr)
         return 1
 

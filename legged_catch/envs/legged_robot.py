@@ -183,10 +183,10 @@ class LeggedRobot(VecEnv):
         """Worlds that overflowed or went non-finite: counted, zero reward, reset (never trained on)."""
         overflowed, nonfinite, solver_limit = self.sim.health()
         unhealthy = overflowed | nonfinite
-        n_over, n_nan = int(overflowed.sum()), int(nonfinite.sum())
+        n_over, n_nan, n_limit = torch.stack([overflowed.sum(), nonfinite.sum(), solver_limit.sum()]).tolist()
         self.unhealthy_counts["overflow"] += n_over
         self.unhealthy_counts["nonfinite"] += n_nan
-        self.unhealthy_counts["solver_limit"] += int(solver_limit.sum())
+        self.unhealthy_counts["solver_limit"] += n_limit
         if n_over + n_nan and self.cfg.health.reset_unhealthy:
             self.reset_buf |= unhealthy
             self.time_out_buf &= ~unhealthy

@@ -24,7 +24,11 @@ observation = OBSERVATIONS.register
 
 @dataclass(frozen=True)
 class ObsTerm:
-    """One slice of an observation vector: value = clip((raw - offset) * scale + noise)."""
+    """One slice of an observation vector: value = clip((term + U(-noise, noise)) * scale).
+
+    ``offset`` names the reference the term function already subtracts (e.g. dof_pos is q minus the
+    nominal joint positions), so that the robot side can rebuild the same value from raw readings.
+    """
 
     name: str
     size: int

@@ -20,6 +20,7 @@ class ContactQuery:
         self.sim = sim
         self.ground_geom = ground_geom
         ngeom = sim.mj_model.ngeom
+        self._contact_index = torch.arange(sim.contact_geom.shape[0], device=sim.torch_device)
         self._slot: dict[str, torch.Tensor] = {}
         self._count: dict[str, int] = {}
         for name, members in groups.items():
@@ -33,7 +34,7 @@ class ContactQuery:
         sim = self.sim
         n = self._count[name]
         out = torch.zeros(sim.num_worlds * n + 1, dtype=torch.bool, device=sim.torch_device)
-        valid = torch.arange(sim.contact_geom.shape[0], device=sim.torch_device) < sim.nacon[0]
+        valid = self._contact_index < sim.nacon[0]
         g0, g1 = sim.contact_geom[:, 0].long(), sim.contact_geom[:, 1].long()
         other = torch.where(g0 == self.ground_geom, g1, torch.where(g1 == self.ground_geom, g0, -1))
         slot = torch.where(other >= 0, self._slot[name][other.clamp(min=0)], -1)

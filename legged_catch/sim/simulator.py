@@ -38,7 +38,8 @@ class SimConfig:
 
 def resolve_device(device: str) -> tuple[torch.device, "wp.context.Device"]:
     """Map "cpu" / "cuda" / "cuda:N" to matching torch and Warp devices, with a clear error."""
-    if not isinstance(device, str) or not (device == "cpu" or device == "cuda" or device.startswith("cuda:")):
+    if not isinstance(device, str) or not (device in ("cpu", "cuda")
+                                           or (device.startswith("cuda:") and device[5:].isdigit())):
         raise ValueError(f"device must be 'cpu', 'cuda' or 'cuda:N', got {device!r}")
     if device.startswith("cuda"):
         if not torch.cuda.is_available():

@@ -20,6 +20,7 @@ from legged_catch.training.policies import actor_policy
 
 METADATA_KEY = "legged_catch"
 FORMAT_VERSION = 1
+ONNX_TOLERANCE = 1e-5  # max |onnxruntime - torch| accepted for an exported policy
 
 
 def policy_metadata(env, task: str) -> dict:

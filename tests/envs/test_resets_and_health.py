@@ -90,6 +90,7 @@ def test_bad_overrides_raise_clear_errors(kwargs, error, words):
     (2.5, "cpu", ValueError, "num_envs"),
     (4, "tpu", ValueError, "device"),
     (4, "cuda:7", ValueError, "cuda"),
+    (4, "cuda:abc", ValueError, "cuda:N"),
 ])
 def test_bad_env_arguments_raise_clear_errors(num_envs, device, error, words):
     from legged_catch import make_env
