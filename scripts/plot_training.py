@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from legged_catch.training.curves import load_scalars, plot
+from legged_catch.training.curves import load_run_scalars, load_scalars, plot
 from legged_catch.training.runs import LOG_ROOT, find_run
 
 def main(argv=None) -> int:
@@ -25,18 +25,17 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.events:
         events = Path(args.events)
+        if not events.is_file():
+            print(f"error: events file not found: {events}", file=sys.stderr)
+            return 1
+        scalars, title = load_scalars(events), events.parent.name
     else:
         run = find_run(args.task, args.load_run, root=Path(args.log_root))
-        found = sorted(run.glob("events.out.tfevents*"))
-        if not found:
+        scalars, title = load_run_scalars(run), run.name  # joined with the runs it was resumed from
+        if not scalars:
             print(f"error: no TensorBoard events in {run}", file=sys.stderr)
             return 1
-        events = found[-1]
-    if not events.is_file():
-        print(f"error: events file not found: {events}", file=sys.stderr)
-        return 1
-    scalars = load_scalars(events)
-    plot(scalars, Path(args.out), args.title or events.parent.name)
+    plot(scalars, Path(args.out), args.title or title)
     print(f"wrote {args.out} ({len(scalars)} scalar series)")
     return 0
 

@@ -6,7 +6,8 @@
 
 Writes into --out: model.pt (the checkpoint), policy.onnx and policy.json (checked against torch
 like export_onnx.py), metrics.json (the tracking evaluation of evaluate_tracking.py on --eval_envs
-envs, plus iterations and training time from the run's TensorBoard events) and learning_curve.png.
+envs, plus iterations and training time from the TensorBoard events of the run and of the runs it was
+resumed from) and learning_curve.png.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 from legged_catch import RESOURCES_DIR
 from legged_catch.registry import task_registry
 from legged_catch.training.cli import add_checkpoint_args, default_device
-from legged_catch.training.curves import load_scalars, plot
+from legged_catch.training.curves import load_run_scalars, plot
 from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.policies import actor_policy
 from legged_catch.training.runner import make_runner
@@ -59,9 +60,8 @@ def main(argv=None) -> int:
     metrics = evaluate(env, actor_policy(runner, device))
     metrics.pop("mean_distance_trace_m")
     metrics.update({"checkpoint": ckpt.name, "run": run.name, "device": device, "onnx_max_abs_diff": diff})
-    events = sorted(run.glob("events.out.tfevents*"))
-    if events:
-        scalars = load_scalars(events[-1])
+    scalars = load_run_scalars(run)  # includes the runs this one was resumed from
+    if scalars:
         plot(scalars, out / "learning_curve.png", f"{args.task}: {run.name}")
         metrics["training_iterations"] = int(max(scalars["Train/mean_reward"][0])) + 1
         if "Train/mean_reward/time" in scalars:  # rsl-rl logs this series against seconds of training

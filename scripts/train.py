@@ -25,7 +25,7 @@ import torch
 from legged_catch.registry import task_registry
 from legged_catch.training.cli import add_checkpoint_args, add_task_args, default_device
 from legged_catch.training.runner import ProcessGroup, Runner, make_runner
-from legged_catch.training.runs import find_checkpoint, find_run, new_run_dir
+from legged_catch.training.runs import find_checkpoint, find_run, new_run_dir, record_resume
 
 CPU_DEFAULT_ENVS, CPU_DEFAULT_ITERATIONS = 16, 5
 
@@ -72,6 +72,8 @@ def train(args: argparse.Namespace) -> Runner:
         log_dir.mkdir(parents=True, exist_ok=True)
         (log_dir / "env_cfg.json").write_text(json.dumps(env_cfg.to_dict(), indent=2))
         (log_dir / "runner_cfg.json").write_text(json.dumps(runner_cfg.to_dict(), indent=2))
+        if resume_from:
+            record_resume(log_dir, resume_from)
         print(f"[train] task {args.task}, {env_cfg.env.num_envs} envs x {group.world_size} process(es) on {device}, "
               f"{iterations} iterations -> {log_dir}")
     t0 = time.time()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from datetime import datetime
 from pathlib import Path
@@ -10,6 +11,7 @@ from legged_catch import ROOT_DIR
 
 LOG_ROOT = ROOT_DIR / "logs"
 _CHECKPOINT = re.compile(r"model_(\d+)\.pt$")
+RESUMED_FROM = "resumed_from.json"  # written by train.py --resume into the new run folder
 
 
 def new_run_dir(task: str, run_name: str = "", root: Path = LOG_ROOT) -> Path:
@@ -43,3 +45,19 @@ def find_checkpoint(run_dir: Path, checkpoint: int = -1) -> Path:
     if checkpoint not in found:
         raise FileNotFoundError(f"checkpoint model_{checkpoint}.pt not in {run_dir}; have {sorted(found)}")
     return found[checkpoint]
+
+
+def record_resume(run_dir: Path, checkpoint: Path) -> None:
+    """Note in a resumed run's folder which run and checkpoint it continues (its curves continue that run's)."""
+    (Path(run_dir) / RESUMED_FROM).write_text(json.dumps({"run": checkpoint.parent.name, "checkpoint": checkpoint.name}))
+
+
+def run_lineage(run_dir: Path) -> list[Path]:
+    """``run_dir`` and the runs it was resumed from (sibling folders), oldest first."""
+    chain = [Path(run_dir)]
+    while (link := chain[-1] / RESUMED_FROM).is_file():
+        parent = chain[-1].parent / json.loads(link.read_text())["run"]
+        if not parent.is_dir() or parent in chain:
+            break
+        chain.append(parent)
+    return chain[::-1]

@@ -7,6 +7,8 @@ import json
 import onnx
 import torch
 
+from legged_catch.training.curves import load_run_scalars
+from legged_catch.training.runs import run_lineage
 from tests.scripts.conftest import load_script
 
 
@@ -35,6 +37,10 @@ def test_resume_continues_iterations_and_optimizer_state(trained_root):
     # Adam's step count carries on from the loaded state: 2 iterations x 5 epochs x 4 minibatches more.
     step = lambda ckpt: next(iter(ckpt["optimizer_state_dict"]["state"].values()))["step"]
     assert float(step(after)) == float(step(saved)) + 2 * 5 * 4
+    # The resumed run knows its origin, so its learning curve covers the whole training.
+    assert run_lineage(resumed) == [first, resumed]
+    steps, _ = load_run_scalars(resumed)["Train/mean_reward"]
+    assert steps == [0, 1, 2, 3]
 
 
 def test_export_matches_torch_and_embeds_metadata(trained_root, tmp_path, capsys):
