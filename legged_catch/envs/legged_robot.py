@@ -133,7 +133,9 @@ class LeggedRobot(VecEnv):
         if actions.shape != (self.num_envs, self.num_actions):
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {tuple(actions.shape)}")
         clip = self.cfg.env.clip_actions
-        self.actions = torch.clamp(actions.to(self.device), -clip, clip)
+        # Buffers that resets write into are updated in place, so stepping under torch.inference_mode
+        # (rsl-rl's rollouts, evaluations) leaves them normal tensors that a later reset may modify.
+        self.actions.copy_(torch.clamp(actions.to(self.device), -clip, clip))
         targets = self.default_dof_pos + self.cfg.control.action_scale * self.actions
         for _ in range(self.cfg.control.decimation):
             q, qd = self.sim.qpos[:, self.qpos_idx], self.sim.qvel[:, self.qvel_idx]
@@ -170,8 +172,8 @@ class LeggedRobot(VecEnv):
             self.reset_idx(env_ids)
             self._refresh_state()
         self.obs = self._compute_observations()
-        self.last_actions = self.actions.clone()
-        self.last_dof_vel = self.dof_vel.clone()
+        self.last_actions.copy_(self.actions)
+        self.last_dof_vel.copy_(self.dof_vel)
         return rew
 
     def _check_termination(self) -> None:

@@ -40,6 +40,16 @@ def test_physics_of_untouched_worlds_is_unchanged_by_a_neighbour_reset(fresh_fla
     torch.testing.assert_close(env.sim.qpos[0], reference, rtol=0, atol=1e-5)
 
 
+def test_env_steps_under_inference_mode_and_resets_outside(fresh_flat_env):
+    env = fresh_flat_env
+    with torch.inference_mode():
+        for _ in range(3):
+            env.step(torch.full((env.num_envs, env.num_actions), 0.1))
+    env.reset_idx(torch.arange(env.num_envs))  # evaluations run under inference_mode; training resets later
+    assert torch.all(env.actions == 0.0) and torch.all(env.last_actions == 0.0)
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+
+
 def test_nonfinite_world_is_detected_counted_and_reset(fresh_flat_env):
     env = fresh_flat_env
     count = env.unhealthy_counts["nonfinite"]

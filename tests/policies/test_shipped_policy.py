@@ -1,0 +1,49 @@
+"""The shipped ONNX policy, fed with the env's own observations on the CPU, holds the net on fixed targets."""
+
+from __future__ import annotations
+
+import json
+
+import torch
+
+from legged_catch import RESOURCES_DIR
+from legged_catch.training.policies import load_onnx_policy
+from legged_catch.training.tracking import evaluate
+
+SHIPPED = RESOURCES_DIR / "policies" / "anymal_c_catch"
+
+
+def test_shipped_artefacts_are_complete_and_consistent():
+    names = {"model.pt", "policy.onnx", "policy.json", "metrics.json", "learning_curve.png", "env_cfg.json"}
+    assert names <= {p.name for p in SHIPPED.iterdir()}
+    metrics = json.loads((SHIPPED / "metrics.json").read_text())
+    assert metrics["onnx_max_abs_diff"] < 1e-5 and metrics["num_samples"] > 1000
+    assert metrics["health"]["overflow"] == 0 and metrics["health"]["nonfinite"] == 0
+    meta = json.loads((SHIPPED / "policy.json").read_text())
+    assert sum(term["size"] for term in meta["observation"]) == 48
+
+
+def test_shipped_onnx_keeps_net_on_fixed_targets(rough_env, monkeypatch):
+    # The training configuration (rough terrain, noise) with targets that never change after the reset.
+    env = rough_env
+    monkeypatch.setattr(env.cfg.targets, "resample_probability", 0.0)
+    monkeypatch.setattr(env.cfg.domain_rand, "push_robots", False)
+    policy = load_onnx_policy(SHIPPED / "policy.onnx", env.get_observations()["policy"].shape[1])
+    tracked = _mean_distance(env, policy)
+    standing = _mean_distance(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions))
+    print(f"mean net-to-target distance over 4 s: policy {tracked:.3f} m, nominal stance {standing:.3f} m")
+    assert tracked < 0.10
+    assert standing > 3 * tracked  # the targets are far enough that holding still does not pass
+
+
+def _mean_distance(env, policy) -> float:
+    """Mean over 8 worlds and 4 s (from the reset, so the approach counts) of the net-to-target distance."""
+    torch.manual_seed(0)
+    env.gen.manual_seed(0)
+    env.reset_idx(torch.arange(env.num_envs))
+    env._refresh_state()
+    env.obs = env._compute_observations()
+    result = evaluate(env, policy, delay_s=1.0, seconds=4.0)
+    assert result["fall_rate"] == 0.0
+    trace = result["mean_distance_trace_m"]
+    return sum(trace) / len(trace)
