@@ -6,17 +6,14 @@ the rays the real lens would see. The camera frame is OpenCV's: x right, y down,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import cv2
 import numpy as np
-from scipy.spatial.transform import Rotation
 
+from legged_catch.eventsim.mount import pitched_camera_rotation, robot_camera_mount
 from legged_catch.eventsim.validation import require_finite, require_positive, require_shape
-
-# Camera axes expressed in the base frame (x forward, y left, z up) for a level, forward camera.
-_R_BASE_CAMERA_LEVEL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -30,8 +27,10 @@ class CameraConfig:
     cx: float = 317.64
     cy: float = 228.07
     dist: tuple[float, float, float, float, float] = (-0.4566, 0.5762, -0.0022, -0.0015, 0.0)
-    position_in_base: tuple[float, float, float] = (0.42, 0.0, 0.05)
-    pitch_up_deg: float = 20.0  # assumption: tilted up so balls at net height stay in view longer
+    # The mount defaults to the robot MJCF's `event_camera` (pitched up 20 deg, our assumption:
+    # balls at net height stay in view longer), so the simulator and the MuJoCo robot agree.
+    position_in_base: tuple[float, float, float] = field(default_factory=lambda: robot_camera_mount().position_in_base)
+    pitch_up_deg: float = field(default_factory=lambda: robot_camera_mount().pitch_up_deg)
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -56,9 +55,8 @@ class CameraConfig:
     @property
     def T_base_camera(self) -> np.ndarray:
         """4x4 pose of the camera in the base frame (pitched up about the base y axis)."""
-        pitch = Rotation.from_euler("y", -np.deg2rad(self.pitch_up_deg)).as_matrix()
         T = np.eye(4)
-        T[:3, :3] = pitch @ _R_BASE_CAMERA_LEVEL
+        T[:3, :3] = pitched_camera_rotation(self.pitch_up_deg)
         T[:3, 3] = self.position_in_base
         return T
 
