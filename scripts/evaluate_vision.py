@@ -25,6 +25,7 @@ from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.replay import ReplayResult, replay
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
 from legged_catch.perception import CameraModel, Frontend, FrontendConfig
+from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.trajectory import RansacConfig
 
 MIN_SPEED = 5.0
@@ -50,16 +51,20 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--rate-hz", type=float, default=100.0, help="frontend update rate (paper: 100 Hz)")
     parser.add_argument("--json", type=Path, default=None, help="write per-throw results and the table here")
     parser.add_argument("--refit", choices=("euclidean", "lambda"), default="euclidean", help="frontend trajectory refit metric (paper: euclidean)")
+    parser.add_argument("--size-estimator", choices=("across_motion", "long_side", "short_side"), default=DepthConfig.size_estimator, help="ball size in the image (paper: long_side)")
+    parser.add_argument("--sigma-z2", type=float, default=RansacConfig.sigma_z2, help="RANSAC depth variance relative to the bearing's (paper: 5)")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
     parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
     return parser.parse_args()
 
 
-def frontend_for(recording: Recording, refit: str = "euclidean") -> Frontend:
+def frontend_for(recording: Recording, refit: str = "euclidean", size_estimator: str = DepthConfig.size_estimator,
+                 sigma_z2: float = RansacConfig.sigma_z2) -> Frontend:
     """A fresh frontend with the recording's camera and ball."""
     width, height = (int(v) for v in recording.camera_size)
     camera = CameraModel(width, height, *(float(v) for v in recording.camera_intrinsics), dist=tuple(float(v) for v in recording.camera_distortion))
-    return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter), ransac=RansacConfig(refit_metric=refit)))
+    return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter),
+                                   depth=DepthConfig(size_estimator=size_estimator), ransac=RansacConfig(refit_metric=refit, sigma_z2=sigma_z2)))
 
 
 def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float, save: Path | None):
@@ -124,7 +129,7 @@ def main() -> None:
     for indices, recording in tqdm(source, total=total, desc="throws", unit="throw"):
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
-        result = replay(recording, frontend_for(recording, args.refit), args.rate_hz)
+        result = replay(recording, frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2), args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:
             per_cell[index].append(result)
@@ -161,7 +166,8 @@ def main() -> None:
     print(f"simulation {simulate_s:.0f} s, frontend replay {frontend_s:.0f} s ({len(rows)} throws)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz, "ego_motion_scale": args.ego_motion_scale, "seed": args.seed, "refit": args.refit}
+        payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz, "ego_motion_scale": args.ego_motion_scale, "seed": args.seed, "refit": args.refit,
+                   "size_estimator": args.size_estimator, "sigma_z2": args.sigma_z2}
         args.json.write_text(json.dumps(payload, indent=1))
         print(f"wrote {args.json}")
 

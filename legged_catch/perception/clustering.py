@@ -9,7 +9,7 @@ its minimum-area rotated rectangle.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -42,6 +42,7 @@ class ObjectBox:
     flow: tuple[float, float]  # mean flow (px per frame)
     rho: float  # mean smoothed rho
     bounds: tuple[int, int, int, int]  # axis-aligned x0, y0, x1, y1 (end exclusive)
+    pixels: np.ndarray = field(repr=False, compare=False)  # (N, 2) float32 x, y of the cluster's pixels
 
     @property
     def long_side(self) -> float:
@@ -134,6 +135,7 @@ def _box(components: Components, members: np.ndarray) -> ObjectBox:
         flow=tuple(float(f) for f in np.average(components.flows[members], axis=0, weights=weights)),
         rho=float(np.average(components.rhos[members], weights=weights)),
         bounds=(int(rects[:, 0].min()), int(rects[:, 1].min()), int(rects[:, 2].max()), int(rects[:, 3].max())),
+        pixels=points,
     )
 
 

@@ -68,7 +68,7 @@ def test_least_squares_is_exact_on_clean_points():
 
 
 def test_inlier_metric_weights_camera_depth_less():
-    config = RansacConfig()
+    config = RansacConfig(sigma_z2=5.0)  # the paper's depth variance
     rotation = cv2.Rodrigues(np.array([0.2, -0.5, 0.3]))[0]
     along_z = rotation @ np.array([0.0, 0.0, 1.0])  # camera optical axis in the world
     along_x = rotation @ np.array([1.0, 0.0, 0.0])
