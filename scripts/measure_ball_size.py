@@ -67,7 +67,7 @@ def measure(recording: Recording) -> list[dict]:
     rows = []
     for t_us, box in recorder.boxes:
         truth = true_ball_in_camera(recording, t_us)
-        row = {"since_release_s": (t_us - int(recording.release_t_us)) * 1e-6,
+        row = {"true_size_px": float(frontend.config.camera.focal_length * diameter / np.linalg.norm(truth)), "speed": float(recording.speed), "since_release_s": (t_us - int(recording.release_t_us)) * 1e-6,
                "off_axis_deg": float(np.degrees(np.arccos(truth[2] / np.linalg.norm(truth))))}
         for name in ESTIMATORS:
             config = DepthConfig(size_estimator=name)

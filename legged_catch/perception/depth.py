@@ -14,6 +14,7 @@ side and the short side stay selectable.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -52,17 +53,22 @@ def depth_from_size(size_px: float, diameter_m: float, focal_px: float) -> float
 
 def centred_view(pixels: np.ndarray, center: tuple[float, float], camera: CameraModel) -> tuple[np.ndarray, np.ndarray]:
     """Rectified pixels (N, 2) seen by a virtual pinhole camera (focal length f) whose optical axis
-    is the bearing of ``center``; returns their virtual pixel coordinates and that unit bearing."""
-    x = (np.asarray(pixels, dtype=np.float64)[:, 0] - camera.cx) / camera.fx
-    y = (np.asarray(pixels, dtype=np.float64)[:, 1] - camera.cy) / camera.fy
-    axis = np.array([(center[0] - camera.cx) / camera.fx, (center[1] - camera.cy) / camera.fy, 1.0])
-    axis /= np.linalg.norm(axis)
-    right = np.cross((0.0, 1.0, 0.0), axis)  # the axis is never vertical: it lies within the field of view
-    right /= np.linalg.norm(right)
-    down = np.cross(axis, right)
-    rotation = np.stack([right, down, axis])  # rows: virtual camera axes in the camera frame
-    rays = np.stack([x, y, np.ones_like(x)], axis=1) @ rotation.T
-    return camera.focal_length * rays[:, :2] / rays[:, 2:3], axis
+    is the bearing of ``center``; returns their virtual pixel coordinates and that unit bearing.
+
+    The virtual camera keeps the real one's y axis in its y-z plane (its x axis is horizontal in
+    the camera frame); written out in scalars because the arrays are tiny (a hull's vertices).
+    """
+    ax, ay = (center[0] - camera.cx) / camera.fx, (center[1] - camera.cy) / camera.fy
+    norm = math.sqrt(ax * ax + ay * ay + 1.0)
+    ax, ay, az = ax / norm, ay / norm, 1.0 / norm
+    horizontal = math.sqrt(ax * ax + az * az)  # > 0: the axis lies within the field of view
+    right = (az / horizontal, 0.0, -ax / horizontal)  # (0, 1, 0) x axis, normalised
+    down = (ay * right[2], az * right[0] - ax * right[2], -ay * right[0])  # axis x right
+    rotation = np.array([right, down, (ax, ay, az)])
+    # Normalised rays (x, y, 1) are the homogeneous pixels mapped by K^-1.
+    k_inverse = np.array([[1.0 / camera.fx, 0.0, -camera.cx / camera.fx], [0.0, 1.0 / camera.fy, -camera.cy / camera.fy]])
+    rays = rotation[:, :2] @ (k_inverse[:, :2] @ np.asarray(pixels, dtype=np.float64).T + k_inverse[:, 2:]) + rotation[:, 2:]
+    return (camera.focal_length * rays[:2] / rays[2]).T, rotation[2]
 
 
 def extent_px(points: np.ndarray, direction: np.ndarray) -> float:
@@ -74,19 +80,20 @@ def extent_px(points: np.ndarray, direction: np.ndarray) -> float:
 def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float) -> tuple[float, np.ndarray]:
     """The ball's diameter (px) in the view centred on ``box`` across its flow, and the unit
     bearing of the box centre (camera frame). Without a usable flow: the long side in that view."""
-    flow = np.asarray(box.flow, dtype=np.float64)
-    speed = float(np.linalg.norm(flow))
+    fu, fv = box.flow
+    speed = math.hypot(fu, fv)
     moving = speed >= max(min_flow_px, 1e-9)
-    center = np.asarray(box.center, dtype=np.float64)
-    ahead = center + (flow / speed if moving else 0.0)  # one pixel along the motion
-    view, bearing = centred_view(np.vstack([box.pixels, center, ahead]), box.center, camera)
+    step = (fu / speed, fv / speed) if moving else (0.0, 0.0)  # one pixel along the motion
+    ends = np.array([box.center, (box.center[0] + step[0], box.center[1] + step[1])])
+    # The change of view is a homography, which keeps convex hulls: their vertices hold the extremes.
+    hull = cv2.convexHull(box.pixels).reshape(-1, 2)
+    view, bearing = centred_view(np.vstack([hull, ends]), box.center, camera)
     points = view[:-2]
     if not moving:
         _, sides, _ = cv2.minAreaRect(points.astype(np.float32))
         return float(max(sides)) + 1.0, bearing
-    motion = view[-1] - view[-2]
-    across = np.array([-motion[1], motion[0]]) / np.linalg.norm(motion)
-    return extent_px(points, across), bearing
+    mu, mv = view[-1] - view[-2]
+    return extent_px(points, np.array([-mv, mu]) / math.hypot(mu, mv)), bearing
 
 
 def ball_in_camera(box: ObjectBox, camera: CameraModel, diameter_m: float, config: DepthConfig) -> np.ndarray | None:
