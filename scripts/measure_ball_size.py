@@ -2,11 +2,11 @@
 """Depth-from-size error per detection on recorded throws, for each ball-size estimator.
 
 Replays eventsim recordings (npz) into the frontend and, at every update that found a box, asks
-each `DepthConfig.size_estimator` for the ball's position from that same box (boxes it rejects count as missing); the ratio of its
-distance to the true distance (from the recording's ball and camera poses) is 1 when the size is
-right and below 1 when the box reads too large (ball too close). Prints the median, the median
-absolute deviation and the share of detections more than 10 % off, by off-axis angle and by time
-since release.
+each `DepthConfig.size_estimator` for the ball's position from that same box (boxes it rejects
+count as missing); the ratio of its distance to the true distance (from the recording's ball and
+camera poses) is 1 when the size is right and below 1 when the box reads too large (too close). Prints the median, the median
+absolute deviation and the share of detections more than 10 % off, by time since release, by the
+ball's true image size and by its off-axis angle.
 
 Example: PYTHONPATH=$PWD python scripts/measure_ball_size.py --data outputs/throws --limit 20
 """
@@ -67,7 +67,7 @@ def measure(recording: Recording) -> list[dict]:
     rows = []
     for t_us, box in recorder.boxes:
         truth = true_ball_in_camera(recording, t_us)
-        row = {"true_size_px": float(frontend.config.camera.focal_length * diameter / np.linalg.norm(truth)), "speed": float(recording.speed), "since_release_s": (t_us - int(recording.release_t_us)) * 1e-6,
+        row = {"true_size_px": float(frontend.config.camera.focal_length * diameter / np.linalg.norm(truth)), "since_release_s": (t_us - int(recording.release_t_us)) * 1e-6,
                "off_axis_deg": float(np.degrees(np.arccos(truth[2] / np.linalg.norm(truth))))}
         for name in ESTIMATORS:
             config = DepthConfig(size_estimator=name)
@@ -94,9 +94,12 @@ def main() -> None:
     if not paths:
         raise SystemExit(f"no .npz recordings in {args.data}")
     rows = [row for path in tqdm(paths, desc="throws", unit="throw") for row in measure(Recording.load(path))]
+    if not rows:
+        raise SystemExit(f"the frontend found no ball box in the {len(paths)} recordings of {args.data}")
     columns = {key: np.array([row[key] for row in rows]) for key in rows[0]}
     groups = [("all", np.ones(len(rows), bool)), ("< 0.06 s after release", columns["since_release_s"] < 0.06),
               ("later", columns["since_release_s"] >= 0.06)]
+    groups += [(f"true size {lo}-{hi} px", (columns["true_size_px"] >= lo) & (columns["true_size_px"] < hi)) for lo, hi in ((0, 20), (20, 30), (30, 200))]
     groups += [(f"off axis {lo}-{hi} deg", (columns["off_axis_deg"] >= lo) & (columns["off_axis_deg"] < hi)) for lo, hi in ((0, 10), (10, 20), (20, 40))]
     print(f"\n{len(rows)} detections in {len(paths)} throws; distance ratio estimate / truth: median, MAD, % < 0.9 (too close), % > 1.1 (too far)")
     print(f"{'detections':>24} {'n':>5} | " + " | ".join(f"{name:^27}" for name in ESTIMATORS))

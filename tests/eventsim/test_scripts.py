@@ -26,6 +26,14 @@ def test_evaluate_vision_scores_stored_recordings(small_recording, tmp_path):
     assert len(payload["throws"]) == 1 and len(payload["cells"]) == 4
 
 
+def test_measure_ball_size_prints_the_distance_ratios(small_recording, tmp_path):
+    small_recording.save(tmp_path / "data" / "throw.npz")
+    out = _run("scripts/measure_ball_size.py", "--data", str(tmp_path / "data"))
+    assert "detections in 1 throws" in out and "across_motion" in out and "long_side" in out
+
+
 def test_scripts_explain_themselves():
-    assert "--throws-per-cell" in _run("scripts/evaluate_vision.py", "--help")
+    help_text = _run("scripts/evaluate_vision.py", "--help")
+    assert "--throws-per-cell" in help_text and "--size-estimator" in help_text and "--sigma-z2" in help_text
+    assert "--limit" in _run("scripts/measure_ball_size.py", "--help")
     assert "--count" in _run("scripts/simulate_throws.py", "--help")
