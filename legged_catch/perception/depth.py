@@ -3,9 +3,9 @@
 The paper's public code takes Z = f * W_metric / W with W the longer side of the rotated
 rectangle. That reads the ball too close in two ways, measured on the simulated throws
 (docs/perception.md): off the optical axis a sphere images as an ellipse stretched radially by
-1 / cos(angle) (+4 % to +5 % at 20-30 deg, where the balls of a lob pass), and in the first
-windows after release the mask holds the ball's sweep, so the long side includes the motion
-extent (+10 % to +30 %). The default estimator therefore measures the ball on the view sphere,
+1 / cos(angle) (the long side read +4 % to +5 % at 20-30 deg, where the balls of a lob pass),
+and in the first windows after release the mask holds the ball's sweep, so the long side
+includes the motion extent (+8 % to +29 % on one lob). The default estimator therefore measures the ball on the view sphere,
 in a virtual pinhole camera turned to look at the box centre (where any sphere images as a
 circle of diameter f * D / range), and across the motion direction (the box's flow), where the
 sweep adds nothing; the centre is then placed at that range along its bearing. The paper's long
