@@ -3,6 +3,7 @@
 
     python scripts/play.py                                  # newest run, latest checkpoint, 4 envs, 8 s
     python scripts/play.py --load_run 2026-12-13_22-03-50 --checkpoint 50 --seconds 20
+    python scripts/play.py --load_run resources/policies/anymal_c_catch --video play.mp4   # the shipped policy
     python scripts/play.py --no_video --plot /tmp/distance.png
 
 Observation noise, friction / mass randomisation and pushes are off. The video and the plot go to

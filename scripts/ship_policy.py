@@ -25,7 +25,7 @@ from legged_catch.training.curves import load_run_scalars, plot
 from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.policies import actor_policy
 from legged_catch.training.runner import make_runner
-from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
+from legged_catch.training.runs import LOG_ROOT, SHIPPED_CHECKPOINT, find_checkpoint, find_run
 from legged_catch.training.tracking import evaluate
 
 
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
     env = task_registry.make_env(args.task, env_cfg, device)
     runner = make_runner(env, runner_cfg, None, device)
     runner.load(str(ckpt), map_location=device)
-    shutil.copy(ckpt, out / "model.pt")
+    shutil.copy(ckpt, out / SHIPPED_CHECKPOINT)
     onnx_path, diff = export_policy(runner, env, args.task, out)
     print(f"exported {onnx_path}: max abs difference onnxruntime vs torch {diff:.3e}")
     if diff >= ONNX_TOLERANCE:

@@ -33,6 +33,7 @@ class TrialConfig:
 class TrialResult:
     speed: float
     aim_deviation_m: float
+    aim_offset_yz_m: tuple[float, float]  # aim point - net centre along the base's y (lateral) and z (up)
     caught: bool
     crossing_distance_m: float | None
     first_ball_view_to_latch_ms: float | None
@@ -117,5 +118,6 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
     latency = (log.latch_t_us - seen_us) / 1e3 if log.latch_t_us is not None and seen_us is not None else None
     error = (None if log.latched_target_b is None
              else float(np.linalg.norm(log.latched_target_b - recording.crossing_point_base)))
-    return TrialResult(aimed.speed, float(np.linalg.norm(aimed.aim_offset_in_plane)), log.caught,
+    lateral, vertical = (float(v) for v in aimed.aim_offset_in_plane)
+    return TrialResult(aimed.speed, float(np.linalg.norm(aimed.aim_offset_in_plane)), (lateral, vertical), log.caught,
                        log.crossing_distance_m, latency, error, bool(settle.last_flags & TargetFlags.TARGET_LATCHED), log)

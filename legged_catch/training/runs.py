@@ -11,6 +11,7 @@ from legged_catch import ROOT_DIR
 
 LOG_ROOT = ROOT_DIR / "logs"
 _CHECKPOINT = re.compile(r"model_(\d+)\.pt$")
+SHIPPED_CHECKPOINT = "model.pt"  # what ship_policy.py names the checkpoint it packages
 RESUMED_FROM = "resumed_from.json"  # written by train.py --resume into the new run folder
 
 
@@ -36,8 +37,10 @@ def find_run(task: str, load_run: str = "-1", root: Path = LOG_ROOT) -> Path:
 
 
 def find_checkpoint(run_dir: Path, checkpoint: int = -1) -> Path:
-    """``model_<checkpoint>.pt`` in ``run_dir``; ``-1`` picks the highest iteration."""
+    """``model_<checkpoint>.pt`` in ``run_dir``; ``-1`` picks the highest iteration (or a shipped ``model.pt``)."""
     found = {int(m.group(1)): p for p in Path(run_dir).glob("model_*.pt") if (m := _CHECKPOINT.search(p.name))}
+    if not found and checkpoint == -1 and (Path(run_dir) / SHIPPED_CHECKPOINT).is_file():
+        return Path(run_dir) / SHIPPED_CHECKPOINT  # a shipped policy folder (scripts/ship_policy.py)
     if not found:
         raise FileNotFoundError(f"no model_*.pt checkpoint in {run_dir}")
     if checkpoint == -1:

@@ -7,7 +7,9 @@ import json
 import torch
 
 from legged_catch import RESOURCES_DIR
-from legged_catch.training.policies import load_onnx_policy
+from legged_catch.registry import task_registry
+from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
+from legged_catch.training.runs import find_checkpoint
 from legged_catch.training.tracking import evaluate
 
 SHIPPED = RESOURCES_DIR / "policies" / "anymal_c_catch"
@@ -47,3 +49,15 @@ def _mean_distance(env, policy) -> float:
     assert result["fall_rate"] == 0.0
     trace = result["mean_distance_trace_m"]
     return sum(trace) / len(trace)
+
+
+def test_shipped_checkpoint_and_onnx_agree(rough_env):
+    """play.py / evaluate_tracking.py load the folder's model.pt; the robot runs policy.onnx: same actions."""
+    _, runner_cfg = task_registry.make_cfgs("anymal_c_catch")
+    checkpoint = find_checkpoint(SHIPPED)
+    assert checkpoint == SHIPPED / "model.pt"
+    torch_policy = load_checkpoint_policy(rough_env, runner_cfg, checkpoint, "cpu")
+    obs = rough_env.get_observations()["policy"]
+    onnx_policy = load_onnx_policy(SHIPPED / "policy.onnx", obs.shape[1])
+    with torch.no_grad():
+        assert torch.max(torch.abs(torch_policy(obs) - onnx_policy(obs))).item() < 1e-5
