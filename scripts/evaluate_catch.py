@@ -22,6 +22,7 @@ import numpy as np
 from legged_catch import RESOURCES_DIR, ROOT_DIR
 from legged_catch.actuators import make_actuator
 from legged_catch.eventsim.simulator import SimulationConfig
+from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.linear_policy import write_linear_policy
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadata
@@ -40,6 +41,9 @@ MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
 NET_RADIUS = NetRing().radius
 
 
+AIM_REGIONS = {"disk": ThrowConfig(), "lateral": ThrowConfig(vertical_max=0.15)}
+
+
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", type=Path, default=TRAINED_POLICY,
@@ -50,6 +54,9 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--throws-per-bin", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the per-bin results here")
+    parser.add_argument("--aim", choices=tuple(AIM_REGIONS), default="disk",
+                        help="aim points: the whole 0.6 m disk around the net (the issue's definition), or "
+                             "its band within +-0.15 m of the net's height (the paper's sideways working range)")
     parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
                         help="the runner's impact estimator (none: the net target stays nominal)")
     parser.add_argument("--actuator", choices=("pd", "net"), default="net",
@@ -116,7 +123,7 @@ def main() -> int:
     robot = MujocoRobot(args.mjcf, metadata.joint_names, actuator)
     if args.camera_pitch_up_deg is not None:
         pitch_camera(robot, args.camera_pitch_up_deg)
-    sim_config = SimulationConfig(camera=camera_config_for(robot))
+    sim_config = SimulationConfig(camera=camera_config_for(robot), throw=AIM_REGIONS[args.aim])
     bins, started = [], time.perf_counter()
     with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
             RunnerProcess(policy_path, sim_socket.address, ("--estimator", args.estimator)) as runner:
@@ -140,7 +147,7 @@ def main() -> int:
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
     report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None,
               "estimator": args.estimator, "actuator": args.actuator, "camera_pitch_up_deg": sim_config.camera.pitch_up_deg,
-              "seed": args.seed, "throws_per_bin": args.throws_per_bin,
+              "seed": args.seed, "aim": args.aim, "throws_per_bin": args.throws_per_bin,
               "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
     print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
           f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11} {'fell':>4}")

@@ -22,6 +22,9 @@ class ThrowConfig:
 
     speed_range: tuple[float, float] = (5.0, 15.0)  # m/s at release
     deviation_max: float = 0.6  # m, radius of the disk of aim points around the net centre
+    # m; None: the whole disk. Else only its band |vertical offset| <= this: the paper's 0.6 m working
+    # range is sideways lunging, and the net reaches about +-0.15 m up and down (the trained target range).
+    vertical_max: float | None = None
     distance_range: tuple[float, float] = (3.5, 4.5)  # m, horizontal release distance to the aim point
     release_height_range: tuple[float, float] = (1.2, 1.8)  # m above the floor
     azimuth_range_deg: tuple[float, float] = (-15.0, 15.0)  # incidence off the robot's x axis
@@ -33,6 +36,8 @@ class ThrowConfig:
     def __post_init__(self) -> None:
         require_range("throw speed_range", self.speed_range, minimum=1e-3)
         require_non_negative("throw deviation_max", self.deviation_max)
+        if self.vertical_max is not None:
+            require_positive("throw vertical_max", self.vertical_max)
         require_range("throw distance_range", self.distance_range, minimum=1e-3)
         require_range("throw release_height_range", self.release_height_range, minimum=0.0)
         require_range("throw azimuth_range_deg", self.azimuth_range_deg, minimum=-89.0)
@@ -107,15 +112,24 @@ class AimedThrow:
     distance: float
 
 
+def _aim_offset(config: ThrowConfig, rng: np.random.Generator) -> np.ndarray:
+    """(lateral, vertical) aim offset from the net centre: uniform over the disk, or its band by rejection."""
+    while True:
+        radius = config.deviation_max * np.sqrt(rng.uniform())
+        angle = rng.uniform(0, 2 * np.pi)
+        offset = np.array([radius * np.cos(angle), radius * np.sin(angle)])
+        if config.vertical_max is None or abs(offset[1]) <= config.vertical_max:
+            return offset
+
+
 def sample_throw(config: ThrowConfig, T_world_base: np.ndarray, rng: np.random.Generator) -> AimedThrow:
     """Draw a throw at the net of a robot whose (nominal) base pose is ``T_world_base``.
 
-    Aim points are uniform over the disk of radius ``deviation_max`` in the base's y-z plane.
+    Aim points are uniform over the disk of radius ``deviation_max`` in the base's y-z plane (over
+    its band ``|z| <= vertical_max`` when that is set).
     """
     speed = float(rng.uniform(*config.speed_range))
-    radius = config.deviation_max * np.sqrt(rng.uniform())
-    angle = rng.uniform(0, 2 * np.pi)
-    offset = np.array([radius * np.cos(angle), radius * np.sin(angle)])
+    offset = _aim_offset(config, rng)
     target_base = np.asarray(config.net_center_in_base, dtype=float) + np.array([0.0, offset[0], offset[1]])
     target = T_world_base[:3, :3] @ target_base + T_world_base[:3, 3]
     height = rng.uniform(*config.release_height_range)

@@ -101,3 +101,15 @@ def test_simulated_crossing_of_a_still_robot_is_the_aim_point(small_config):
     np.testing.assert_allclose(recording.crossing_point_base, expected, atol=1e-9)
     np.testing.assert_allclose(recording.impact_point_base, np.broadcast_to(expected, recording.impact_point_base.shape), atol=1e-9)
     assert np.allclose(recording.imu_gyro_rad_s.mean(axis=0), recording.imu_gyro_bias, atol=1e-3)
+
+
+def test_aim_band_keeps_the_disk_and_limits_the_height():
+    base = np.eye(4)
+    band = ThrowConfig(vertical_max=0.15)
+    offsets = np.array([sample_throw(band, base, np.random.default_rng(s)).aim_offset_in_plane for s in range(200)])
+    assert np.all(np.abs(offsets[:, 1]) <= 0.15) and np.all(np.linalg.norm(offsets, axis=1) <= 0.6)
+    assert np.abs(offsets[:, 0]).max() > 0.5  # the sideways range is still covered
+    disk = np.array([sample_throw(ThrowConfig(), base, np.random.default_rng(s)).aim_offset_in_plane for s in range(200)])
+    assert np.abs(disk[:, 1]).max() > 0.4
+    with pytest.raises(ValueError, match="vertical_max"):
+        ThrowConfig(vertical_max=0.0)
