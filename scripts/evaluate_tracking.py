@@ -6,7 +6,8 @@
 
 Every env runs one full episode (20 s) with observation noise, friction and mass randomisation
 (pushes off unless --pushes). After each target change (and at the start) the net-to-target
-distance is sampled --delay seconds later. Fall rate = share of episodes ended by base or thigh
+distance is sampled --delay seconds later (and 0.25 / 0.5 s later: how fast the net gets there, which
+catching needs). Fall rate = share of episodes ended by base or thigh
 contact before the time-out. Prints a table and optionally writes --json.
 """
 
@@ -49,9 +50,11 @@ def main(argv=None) -> int:
     result = evaluate(env, policy, args.delay, args.seconds)
     result.update({"policy": source, "device": device, "task": args.task})
     print(f"\npolicy {source} on {device}, {args.task}, {args.num_envs} envs, {result['seconds']:.0f} s")
-    print(f"{'samples':>8} {'mean dist [m]':>14} {'p95 dist [m]':>13} {'fall rate':>10}")
+    reach = result["reach_mean_distance_m"]
+    print(f"{'samples':>8} {'mean dist [m]':>14} {'p95 dist [m]':>13} {'fall rate':>10}"
+          + "".join(f" {'at ' + d + ' s [m]':>12}" for d in reach))
     print(f"{result['num_samples']:>8} {result['mean_distance_m']:>14.4f} {result['p95_distance_m']:>13.4f} "
-          f"{result['fall_rate']:>10.3f}")
+          f"{result['fall_rate']:>10.3f}" + "".join(f" {v:>12.4f}" for v in reach.values()))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
     return 0

@@ -67,7 +67,8 @@ def main(argv=None) -> int:
         if "Train/mean_reward/time" in scalars:  # rsl-rl logs this series against seconds of training
             metrics["training_wall_time_s"] = float(max(scalars["Train/mean_reward/time"][0]))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    print(f"mean distance {metrics['mean_distance_m']:.4f} m, p95 {metrics['p95_distance_m']:.4f} m, "
+    reach = ", ".join(f"{v:.3f} m after {d} s" for d, v in metrics["reach_mean_distance_m"].items())
+    print(f"mean distance {metrics['mean_distance_m']:.4f} m, p95 {metrics['p95_distance_m']:.4f} m ({reach}), "
           f"fall rate {metrics['fall_rate']:.3f} -> {out}")
     return 0
 

@@ -8,8 +8,16 @@ import torch
 from legged_catch.training.policies import Policy
 
 
-def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = None) -> dict:
-    """Run ``policy`` on ``env`` for one episode per world; collect distances and falls."""
+REACH_DELAYS_S = (0.25, 0.5)  # a thrown ball leaves the policy a few tenths of a second: how fast is the net there
+
+
+def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = None,
+             reach_delays_s: tuple[float, ...] = REACH_DELAYS_S) -> dict:
+    """Run ``policy`` on ``env`` for one episode per world; collect distances and falls.
+
+    The main figure is the distance ``delay_s`` after each target change; ``reach_delays_s`` give the
+    mean distance at those earlier times (the speed of the reach, which catching needs).
+    """
     n, dev = env.num_envs, env.device
     steps = int(round((seconds or env.max_episode_length_s) / env.dt))
     delay = int(round(delay_s / env.dt))
@@ -19,6 +27,8 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     fell = torch.zeros(n, dtype=torch.bool, device=dev)
     env.episode_length_buf[:] = 0
     samples, distance_trace = [], []
+    reach_steps = {d: int(round(d / env.dt)) for d in reach_delays_s}
+    reach_samples = {d: [] for d in reach_delays_s}
     obs = env.get_observations()
     with torch.inference_mode():
         for _ in range(steps):
@@ -33,12 +43,19 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
             distance_trace.append(dist.mean().item())
             take = (since_change == delay) & first_episode
             samples.append(dist[take].cpu())
+            for d, k in reach_steps.items():
+                reach_samples[d].append(dist[(since_change == k) & first_episode].cpu())
     d = torch.cat(samples).numpy() if samples else np.zeros(0)
     return {
         "num_envs": n, "seconds": steps * env.dt, "delay_s": delay_s, "num_samples": int(d.size),
         "mean_distance_m": float(d.mean()) if d.size else float("nan"),
         "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
+        "reach_mean_distance_m": {f"{d:g}": _mean(torch.cat(v)) for d, v in reach_samples.items()},
         "fall_rate": float(fell.float().mean().item()),
         "health": dict(env.unhealthy_counts),
         "mean_distance_trace_m": distance_trace,
     }
+
+
+def _mean(values: torch.Tensor) -> float:
+    return float(values.mean().item()) if values.numel() else float("nan")

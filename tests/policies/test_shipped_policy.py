@@ -11,6 +11,7 @@ from legged_catch.registry import task_registry
 from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
 from legged_catch.training.runs import find_checkpoint
 from legged_catch.training.tracking import evaluate
+from tests.scripts.conftest import load_script
 
 SHIPPED = RESOURCES_DIR / "policies" / "anymal_c_catch"
 
@@ -47,6 +48,7 @@ def _mean_distance(env, policy) -> float:
     env.obs = env._compute_observations()
     result = evaluate(env, policy, delay_s=1.0, seconds=4.0)
     assert result["fall_rate"] == 0.0
+    assert set(result["reach_mean_distance_m"]) == {"0.25", "0.5"}
     trace = result["mean_distance_trace_m"]
     return sum(trace) / len(trace)
 
@@ -61,3 +63,14 @@ def test_shipped_checkpoint_and_onnx_agree(rough_env):
     onnx_policy = load_onnx_policy(SHIPPED / "policy.onnx", obs.shape[1])
     with torch.no_grad():
         assert torch.max(torch.abs(torch_policy(obs) - onnx_policy(obs))).item() < 1e-5
+
+
+def test_evaluate_tracking_script_on_the_shipped_onnx(tmp_path, capsys):
+    out = tmp_path / "tracking.json"
+    assert load_script("evaluate_tracking").main(["--onnx", str(SHIPPED / "policy.onnx"), "--num_envs", "4",
+                                                  "--seconds", "1.5", "--device", "cpu", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    # At most one sample per world, 1 s after the reset (none where the target is resampled at that step).
+    assert result["num_envs"] == 4 and 0 < result["num_samples"] <= 4
+    assert set(result["reach_mean_distance_m"]) == {"0.25", "0.5"}
+    assert "at 0.25 s [m]" in capsys.readouterr().out
