@@ -13,6 +13,9 @@ predicted impact (at most ``max_latched_s`` after the latch). Early fits from a 
 detections jump by metres; waiting for the median to settle trades a few frontend periods of
 latency for a usable target. Points farther than ``max_target_offset_m`` from the nominal net,
 or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can catch.
+While latched, a median that has settled again on a newer estimate moves the latched point
+(``refine_while_latched``): the first settled estimate of a throw is its earliest and roughest,
+and the policy was trained on targets that jump.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ class NetTargetConfig:
     max_latched_s: float = 2.0
     max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
     max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
+    refine_while_latched: bool = True  # False: the first latched point stays until the release
 
 
 class NetTargetSelector:
@@ -45,11 +49,12 @@ class NetTargetSelector:
         self.latch_t_us: int | None = None
         self.release_t_us: int | None = None
         self.stable_updates = 0
-        self._previous_point_b: np.ndarray | None = None
+        self._previous_point_w: np.ndarray | None = None
         self._previous_detections: int | None = None
         self._candidate: tuple[np.ndarray, int] | None = None  # (impact point in the world, impact time)
         self.latch_count = 0
         self.release_count = 0
+        self.refine_count = 0
 
     @property
     def latched(self) -> bool:
@@ -70,26 +75,31 @@ class NetTargetSelector:
         the estimator does not say; then every update counts as new).
         """
         self._release_if_due(t_us)
-        if self.latched:
+        if self.latched and not self.config.refine_while_latched:
             return
         if self._usable(impact_point_b, time_to_impact_s):
-            point_b = np.asarray(impact_point_b, dtype=np.float64)
-            # Kept in the world frame: it stays valid if the frontend later loses the ball.
-            self._candidate = (to_world(transform_world_base, point_b), t_us + int(time_to_impact_s * 1e6))
+            # Kept and compared in the world frame: it stays valid if the frontend later loses the ball,
+            # and a base that lunges does not make a moving estimate look settled.
+            point_w = to_world(transform_world_base, np.asarray(impact_point_b, dtype=np.float64))
+            self._candidate = (point_w, t_us + int(time_to_impact_s * 1e6))
             if num_detections is None or num_detections != self._previous_detections:
                 # Only a new detection can show that the median has settled.
                 self._previous_detections = num_detections
-                settled = (self._previous_point_b is not None
-                           and np.linalg.norm(point_b - self._previous_point_b) < self.config.stability_tolerance_m)
+                settled = (self._previous_point_w is not None
+                           and np.linalg.norm(point_w - self._previous_point_w) < self.config.stability_tolerance_m)
                 self.stable_updates = self.stable_updates + 1 if settled else 0
-                self._previous_point_b = point_b
+                self._previous_point_w = point_w
         else:
-            self.stable_updates, self._previous_point_b, self._previous_detections = 0, None, None
+            self.stable_updates, self._previous_point_w, self._previous_detections = 0, None, None
         if self._candidate is None:
             return
         point_world, impact_t_us = self._candidate
         if impact_t_us <= t_us:
             self._candidate = None  # that ball has passed
+        elif self.latched:
+            if self.stable_updates >= self.config.latch_after_stable_updates and not np.array_equal(
+                    point_world, self.latched_world):
+                self._refine(point_world, impact_t_us)
         elif (self.stable_updates >= self.config.latch_after_stable_updates
               or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
             self._latch(t_us, point_world, impact_t_us)
@@ -99,6 +109,12 @@ class NetTargetSelector:
         hold_us = min(impact_t_us - t_us + self.config.hold_after_impact_s * 1e6, self.config.max_latched_s * 1e6)
         self.release_t_us = t_us + int(hold_us)
         self.latch_count += 1
+
+    def _refine(self, point_world: np.ndarray, impact_t_us: int) -> None:
+        self.latched_world = point_world
+        hold_us = impact_t_us - self.latch_t_us + self.config.hold_after_impact_s * 1e6
+        self.release_t_us = self.latch_t_us + int(min(hold_us, self.config.max_latched_s * 1e6))
+        self.refine_count += 1
 
     def target_b(self, t_us: int, transform_world_base: np.ndarray) -> np.ndarray:
         self._release_if_due(t_us)
@@ -113,5 +129,5 @@ class NetTargetSelector:
             self.release_count += 1
 
     def _forget_estimates(self) -> None:
-        self.stable_updates, self._previous_point_b, self._previous_detections = 0, None, None
+        self.stable_updates, self._previous_point_w, self._previous_detections = 0, None, None
         self._candidate = None

@@ -19,7 +19,8 @@ from legged_catch.onboard.messages import (
 )
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import ObservationTerm, PolicyMetadata, PolicyMetadataError
-from legged_catch.onboard.runner import OnboardRunner
+from legged_catch.onboard.net_target import NetTargetConfig
+from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
@@ -251,3 +252,28 @@ def test_policy_asking_for_an_unknown_term_is_refused_at_start(tmp_path):
     policy = OnnxPolicy(write_linear_policy(tmp_path / "odd.onnx", odd))
     with pytest.raises(PolicyMetadataError, match=r"cannot provide: \['foot_contacts'\]"):
         OnboardRunner(policy, ScriptedEstimator())
+
+
+class Refining(ScriptedEstimator):
+    """First settles at (0, 0.3, 0.6), then from 300 ms on at a better (0, 0.4, 0.6); a new detection per update."""
+
+    def update(self, t_us):
+        self.updates.append(t_us)
+        if t_us < 200_000:
+            return CountedEstimate(None, None, np.zeros((0, 3)))
+        point = [0.0, 0.3, 0.6] if t_us < 300_000 else [0.0, 0.4, 0.6]
+        return CountedEstimate(np.array(point), 0.5, np.zeros((len(self.updates), 3)))
+
+
+@pytest.mark.parametrize("refine, final_y", [(True, 0.4), (False, 0.3)])
+def test_latched_target_follows_a_median_that_settles_again(policy_path, metadata, refine, final_y):
+    runner = OnboardRunner(OnnxPolicy(policy_path), Refining(),
+                           RunnerConfig(target=NetTargetConfig(refine_while_latched=refine)))
+    answers = run_steps(runner, metadata, 400_000)
+    latched = [a for a in answers if a.flags & TargetFlags.TARGET_LATCHED]
+    np.testing.assert_allclose(latched[0].net_target_b, [0.0, 0.3, 0.6])  # the first settled point, at 230 ms
+    np.testing.assert_allclose(latched[-1].net_target_b, [0.0, final_y, 0.6])
+    assert runner.target.latch_count == 1 and runner.target.latch_t_us == 230_000
+    # The jump itself is not settled: the point moves only after 3 more updates agree (330 ms).
+    moved = [a.t_us for a in latched if a.net_target_b[1] > 0.35]
+    assert moved == ([340_000, 360_000, 380_000] if refine else [])
