@@ -2,7 +2,8 @@
 
 One :meth:`Frontend.update` runs the paper's pipeline (Sec. IV-A) on the rolling window that
 ends at the given time: motion-compensated timestamp image -> moving mask -> dense LK flow ->
-DBSCAN boxes -> depth from size -> world point -> RANSAC parabola -> impact point -> median.
+DBSCAN boxes -> depth from size -> world point -> RANSAC parabola -> (optional) refit to the
+bearings with gravity fixing the scale -> impact point -> median.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import cv2
 import numpy as np
 
 from legged_catch.perception.acceptance import AcceptanceConfig, rejection_reason
+from legged_catch.perception.ballistic_fit import BallisticFitConfig, fit_ballistic
 from legged_catch.perception.buffers import EventBuffer, ImuBuffer, PoseBuffer
 from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.clustering import ClusteringConfig, ObjectBox, detect_objects
@@ -21,7 +23,7 @@ from legged_catch.perception.events import EventInputError, check_transform, mak
 from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.impact import MedianImpactFilter, impact_point
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
-from legged_catch.perception.throw import ThrowConfig, ThrowTrack
+from legged_catch.perception.throw import Detections, ThrowConfig, ThrowTrack
 from legged_catch.perception.timestamp_image import TimestampImager
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, RansacConfig, Trajectory, fit_trajectory
 
@@ -41,6 +43,7 @@ class FrontendConfig:
     clustering: ClusteringConfig = field(default_factory=ClusteringConfig)
     depth: DepthConfig = field(default_factory=DepthConfig)
     ransac: RansacConfig = field(default_factory=RansacConfig)
+    ballistic: BallisticFitConfig = field(default_factory=BallisticFitConfig)
     throw: ThrowConfig = field(default_factory=ThrowConfig)
     acceptance: AcceptanceConfig = field(default_factory=AcceptanceConfig)
 
@@ -122,7 +125,7 @@ class Frontend:
         box_point = self._detect(events, t_start, t_end) if len(events) >= self.config.min_events else None
         T_world_camera, T_world_base = self._poses.at(t_end)
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
-        if self._throw.record(t_end, point_world, T_world_camera[:3, :3]):
+        if self._throw.record(t_end, point_world, T_world_camera):
             self._median.reset()
             self._trajectory = None
         if point_world is not None and self._throw.ready:
@@ -148,17 +151,29 @@ class Frontend:
 
     def _refit(self, T_world_base: np.ndarray) -> None:
         """Fit the throw's detections; publish the fit and its impact only when plausible."""
-        t, points, rotations = self._throw.arrays()
-        trajectory, inliers = fit_trajectory(t, points, rotations, self.config.ransac, self._rng, self.config.gravity_world)
+        detections = self._throw.arrays()
+        t = detections.t_us
+        trajectory, inliers = fit_trajectory(t, detections.points, detections.rotations, self.config.ransac, self._rng, self.config.gravity_world)
         if trajectory is None:
             self.last_rejection = "no trajectory"
             return
+        if self.config.ballistic.enabled:
+            trajectory = self._gravity_refit(trajectory, detections, inliers)
         hit = impact_point(trajectory, T_world_base, self.config.gravity_world)
         impact_base, impact_after_t0_s = (None, None) if hit is None else hit
         self.last_rejection = rejection_reason(t[inliers], impact_base, impact_after_t0_s, self.config.acceptance)
         if self.last_rejection is None:
             self._trajectory = trajectory
             self._median.push(impact_base)
+
+    def _gravity_refit(self, trajectory: Trajectory, detections: Detections, inliers: np.ndarray) -> Trajectory:
+        """The RANSAC parabola refitted to its inliers' bearings (ballistic_fit); unchanged if that fails."""
+        tau = (detections.t_us[inliers] - trajectory.t0_us) * 1e-6
+        fitted = fit_ballistic(
+            tau, detections.points[inliers], detections.rotations[inliers], detections.camera_positions[inliers],
+            (trajectory.p0, trajectory.v0), self.config.camera.focal_length, self.config.ballistic, self.config.gravity_world,
+        )
+        return trajectory if fitted is None else Trajectory(fitted[0], fitted[1], trajectory.t0_us)
 
     def _estimate(self, t_end: int, T_world_base: np.ndarray) -> Estimate:
         time_to_impact = None
@@ -170,5 +185,5 @@ class Frontend:
             impact_point_base=self._median.value(),
             time_to_impact_s=time_to_impact,
             trajectory=self._trajectory,
-            detections=self._throw.arrays()[1],
+            detections=self._throw.arrays().points,
         )

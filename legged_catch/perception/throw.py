@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -30,21 +31,33 @@ class ThrowConfig:
     median_window: int = 3
 
 
+class Detections(NamedTuple):
+    """One throw's detections: (N,) times (us), (N, 3) world points, and the (N, 3, 3) rotations
+    and (N, 3) centres of the cameras that saw them (world frame)."""
+
+    t_us: np.ndarray
+    points: np.ndarray
+    rotations: np.ndarray
+    camera_positions: np.ndarray
+
+
 class ThrowTrack:
-    """Detections (time, world point, camera rotation) of one throw."""
+    """Detections (time, world point, camera pose) of one throw."""
 
     def __init__(self, config: ThrowConfig) -> None:
         self._config = config
         self._t_us: deque[int] = deque(maxlen=config.max_points)
         self._points: deque[np.ndarray] = deque(maxlen=config.max_points)
         self._rotations: deque[np.ndarray] = deque(maxlen=config.max_points)
+        self._camera_positions: deque[np.ndarray] = deque(maxlen=config.max_points)
         self._missed = 0
 
     def __len__(self) -> int:
         return len(self._t_us)
 
-    def record(self, t_us: int, point_world: np.ndarray | None, rotation_wc: np.ndarray) -> bool:
-        """Add this update's detection (None = missed); True when it starts a new throw."""
+    def record(self, t_us: int, point_world: np.ndarray | None, T_world_camera: np.ndarray) -> bool:
+        """Add this update's detection (None = missed) seen from the camera pose ``T_world_camera``
+        (4x4); True when it starts a new throw."""
         if point_world is None:
             self._missed += 1
             return False
@@ -54,7 +67,9 @@ class ThrowTrack:
         self._missed = 0
         self._t_us.append(int(t_us))
         self._points.append(np.asarray(point_world, dtype=float))
-        self._rotations.append(np.asarray(rotation_wc, dtype=float))
+        pose = np.asarray(T_world_camera, dtype=float)
+        self._rotations.append(pose[:3, :3])
+        self._camera_positions.append(pose[:3, 3])
         return new_throw
 
     @property
@@ -62,14 +77,15 @@ class ThrowTrack:
         """Enough detections for a trajectory fit."""
         return len(self) >= self._config.min_points_for_fit
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(N,) times, (N, 3) world points, (N, 3, 3) camera rotations."""
+    def arrays(self) -> Detections:
+        """The detections as arrays."""
         if not self._t_us:
-            return np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3, 3))
-        return np.asarray(self._t_us, dtype=np.int64), np.stack(self._points), np.stack(self._rotations)
+            return Detections(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
+        return Detections(np.asarray(self._t_us, dtype=np.int64), np.stack(self._points), np.stack(self._rotations), np.stack(self._camera_positions))
 
     def clear(self) -> None:
         self._t_us.clear()
         self._points.clear()
         self._rotations.clear()
+        self._camera_positions.clear()
         self._missed = 0

@@ -62,15 +62,16 @@ def test_median_filter_rejects_outlier_estimates_and_resets():
 
 def test_throw_track_starts_a_new_throw_after_missed_updates():
     track = ThrowTrack(ThrowConfig(reset_after_missed=3, min_points_for_fit=2))
-    rotation = np.eye(3)
-    assert track.record(0, np.zeros(3), rotation) is True
-    assert track.record(5_000, np.ones(3), rotation) is False
+    pose = np.eye(4)
+    assert track.record(0, np.zeros(3), pose) is True
+    assert track.record(5_000, np.ones(3), pose) is False
     assert track.ready and len(track) == 2
     for t in (10_000, 15_000):
-        track.record(t, None, rotation)
-    assert track.record(20_000, np.ones(3), rotation) is False  # two misses: same throw
+        track.record(t, None, pose)
+    assert track.record(20_000, np.ones(3), pose) is False  # two misses: same throw
     for t in (25_000, 30_000, 35_000):
-        track.record(t, None, rotation)
-    assert track.record(40_000, np.full(3, 2.0), rotation) is True  # three misses: new throw
-    times, points, _ = track.arrays()
-    assert times.tolist() == [40_000] and points.tolist() == [[2.0, 2.0, 2.0]]
+        track.record(t, None, pose)
+    assert track.record(40_000, np.full(3, 2.0), pose) is True  # three misses: new throw
+    detections = track.arrays()
+    assert detections.t_us.tolist() == [40_000] and detections.points.tolist() == [[2.0, 2.0, 2.0]]
+    assert detections.rotations.shape == (1, 3, 3) and detections.camera_positions.tolist() == [[0.0, 0.0, 0.0]]

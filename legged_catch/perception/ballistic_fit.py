@@ -1,0 +1,125 @@
+"""Metric scale from gravity: refit the throw's parabola to the detections' bearings.
+
+Seen from a camera of known pose, a ballistic arc is metrically observable from its bearings
+alone because gravity is known: scaling the arc about the camera would scale its drop too. The
+size-based depth of a slow lob is a few per cent off with the same sign over many windows (an
+error no average over a short arc removes), while its long flight and large drop are where the
+gravity constraint is strongest. The refit therefore minimises the robust reprojection error of
+the detections (normalised image coordinates in each detection's camera) plus a weak prior on
+the size-based range, starting from the RANSAC parabola and using its inliers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2
+
+
+@dataclass(frozen=True)
+class BallisticFitConfig:
+    """Noise model and solver of the gravity refit.
+
+    ``bearing_sigma_px``: box-centre noise (pixels at the mean focal length);
+    ``depth_sigma``: relative error of the size-based range (measured: about 4.6 %, MAD 2.8 %,
+    docs/perception.md); ``depth_shared``: count the size errors as one error shared by all
+    detections (they hold their sign over many windows), so N detections weigh as much as one.
+    """
+
+    enabled: bool = False
+    bearing_sigma_px: float = 1.5
+    depth_sigma: float = 0.05
+    depth_shared: bool = True
+    loss: Literal["linear", "soft_l1", "huber", "cauchy"] = "soft_l1"
+    loss_scale: float = 2.0  # residuals (in sigmas) beyond which the loss grows only linearly
+    max_evaluations: int = 30
+
+    def __post_init__(self) -> None:
+        for name in ("bearing_sigma_px", "depth_sigma", "loss_scale"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value}")
+        if self.loss not in ("linear", "soft_l1", "huber", "cauchy"):
+            raise ValueError(f"loss must be linear, soft_l1, huber or cauchy, got {self.loss!r}")
+        if self.max_evaluations < 1:
+            raise ValueError(f"max_evaluations must be >= 1, got {self.max_evaluations}")
+
+
+def _check_inputs(tau, points, rotations, positions, initial) -> None:
+    n = tau.shape[0]
+    if tau.ndim != 1 or points.shape != (n, 3) or rotations.shape != (n, 3, 3) or positions.shape != (n, 3):
+        raise ValueError(
+            f"need (N,) times, (N, 3) points, (N, 3, 3) rotations and (N, 3) camera positions, "
+            f"got {tau.shape}, {points.shape}, {rotations.shape}, {positions.shape}"
+        )
+    if initial.shape != (6,):
+        raise ValueError(f"initial guess must be (p0, v0) of shape (3,) each, got {initial.size} values")
+    for name, array in (("times", tau), ("points", points), ("rotations", rotations), ("camera positions", positions), ("initial guess", initial)):
+        if not np.isfinite(array).all():
+            raise ValueError(f"{name} contain NaN or inf")
+
+
+def fit_ballistic(
+    tau: np.ndarray,
+    points_world: np.ndarray,
+    rotations_wc: np.ndarray,
+    camera_positions: np.ndarray,
+    initial: tuple[np.ndarray, np.ndarray],
+    focal_px: float,
+    config: BallisticFitConfig,
+    gravity=GRAVITY_WORLD_M_S2,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(p0, v0) of ``p(tau) = p0 + v0 tau + g tau^2 / 2`` fitted to the bearings of the detections.
+
+    ``tau`` (N,) seconds from the trajectory's t0; ``points_world`` (N, 3) the size-based
+    detections, seen by cameras with rotations ``rotations_wc`` (N, 3, 3) and centres
+    ``camera_positions`` (N, 3); their bearings are the observations and their ranges the
+    prior. None when there are fewer than 3 distinct times (bearings of two detections do not
+    fix a parabola), a detection lies behind its camera, or the solver fails
+    (reaching ``max_evaluations`` keeps the improved fit).
+    """
+    tau, points = np.asarray(tau, dtype=float), np.asarray(points_world, dtype=float)
+    rotations, positions = np.asarray(rotations_wc, dtype=float), np.asarray(camera_positions, dtype=float)
+    start = np.concatenate([np.asarray(initial[0], dtype=float).ravel(), np.asarray(initial[1], dtype=float).ravel()])
+    _check_inputs(tau, points, rotations, positions, start)
+    if np.unique(tau).size < 3:
+        return None
+    observed = np.einsum("nji,nj->ni", rotations, points - positions)  # R^T (p - c): camera frame
+    if not (observed[:, 2] > 0).all():
+        return None
+    image_xy = observed[:, :2] / observed[:, 2:]
+    log_range = np.log(np.linalg.norm(observed, axis=1))
+    gravity_term = 0.5 * np.asarray(gravity, dtype=float) * tau[:, None] ** 2 - positions
+    n = tau.size
+    bearing_weight = focal_px / config.bearing_sigma_px
+    depth_weight = 1.0 / (config.depth_sigma * (np.sqrt(n) if config.depth_shared else 1.0))
+
+    def camera_frame(params: np.ndarray) -> np.ndarray:
+        relative = params[:3] + params[3:] * tau[:, None] + gravity_term
+        return np.einsum("nji,nj->ni", rotations, relative)
+
+    def residuals(params: np.ndarray) -> np.ndarray:
+        q = camera_frame(params)
+        bearing = (q[:, :2] / q[:, 2:] - image_xy) * bearing_weight
+        depth = (np.log(np.linalg.norm(q, axis=1)) - log_range) * depth_weight
+        return np.concatenate([bearing.ravel(), depth])
+
+    def jacobian(params: np.ndarray) -> np.ndarray:
+        q = camera_frame(params)
+        z = q[:, 2:]
+        # d(q_xy / q_z)/dq, then dq/dp0 = R^T and dq/dv0 = tau R^T.
+        d_image = np.concatenate([np.eye(2)[None] / z[:, :, None], -(q[:, :2] / z**2)[:, :, None]], axis=2)
+        d_bearing = np.einsum("nij,nkj->nik", d_image, rotations) * bearing_weight  # (N, 2, 3) per unit p0
+        d_depth = (q / np.sum(q * q, axis=1, keepdims=True))[:, None, :] @ np.transpose(rotations, (0, 2, 1)) * depth_weight
+        per_p0 = np.concatenate([d_bearing.reshape(2 * n, 3), d_depth.reshape(n, 3)])
+        times = np.concatenate([np.repeat(tau, 2), tau])[:, None]
+        return np.hstack([per_p0, per_p0 * times])
+
+    result = least_squares(residuals, start, jac=jacobian, loss=config.loss, f_scale=config.loss_scale, max_nfev=config.max_evaluations, x_scale="jac")
+    if result.status < 0 or not np.isfinite(result.x).all() or not (camera_frame(result.x)[:, 2] > 0).all():
+        return None
+    return result.x[:3], result.x[3:]
