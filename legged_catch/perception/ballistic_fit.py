@@ -86,6 +86,8 @@ def fit_ballistic(
     rotations, positions = np.asarray(rotations_wc, dtype=float), np.asarray(camera_positions, dtype=float)
     start = np.concatenate([np.asarray(initial[0], dtype=float).ravel(), np.asarray(initial[1], dtype=float).ravel()])
     _check_inputs(tau, points, rotations, positions, start)
+    if not (np.isfinite(focal_px) and focal_px > 0):
+        raise ValueError(f"focal_px must be a positive number of pixels, got {focal_px}")
     if np.unique(tau).size < 3:
         return None
     observed = np.einsum("nji,nj->ni", rotations, points - positions)  # R^T (p - c): camera frame

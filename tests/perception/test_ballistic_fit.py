@@ -1,0 +1,105 @@
+"""The gravity refit recovers a lob's metric scale from bearings when the size-based depth is biased."""
+
+import numpy as np
+import pytest
+
+from legged_catch.perception.ballistic_fit import BallisticFitConfig, fit_ballistic
+from legged_catch.perception.impact import impact_point
+from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, Trajectory, least_squares_parabola
+
+GRAVITY = np.asarray(GRAVITY_WORLD_M_S2)
+FOCAL_PX = 593.0
+# A 6 m/s lob released 4 m in front of the robot, seen for 0.3 s by its swaying front camera.
+P0 = np.array([4.0, 0.2, 1.0])
+V0 = np.array([-5.5, -0.2, 2.5])
+CAMERA_LOOKING_ALONG_X = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # z forward, y down
+
+
+def _lob(depth_bias=0.08, n=30, bearing_noise_px=0.0, seed=0):
+    """Times, size-based points (range scaled by 1 + depth_bias along exact bearings), rotations, camera centres."""
+    tau = np.arange(n) * 0.01
+    truth = P0 + V0 * tau[:, None] + 0.5 * GRAVITY * tau[:, None] ** 2
+    cameras = np.array([0.4, 0.0, 0.5]) + np.column_stack([0.02 * np.sin(20 * tau), 0.01 * np.sin(9 * tau), 0.01 * np.cos(15 * tau)])
+    rotations = np.repeat(CAMERA_LOOKING_ALONG_X[None], n, axis=0)
+    rays = truth - cameras
+    if bearing_noise_px:
+        rng = np.random.default_rng(seed)
+        sideways = rng.normal(scale=bearing_noise_px / FOCAL_PX, size=(n, 2))
+        rays = rays + np.linalg.norm(rays, axis=1, keepdims=True) * (sideways @ CAMERA_LOOKING_ALONG_X[:, :2].T)
+    points = cameras + rays * (1.0 + depth_bias)
+    return tau, points, rotations, cameras
+
+
+def _impact_error(p0, v0):
+    base = np.eye(4)
+    found, _ = impact_point(Trajectory(p0, v0, 0), base)
+    truth, _ = impact_point(Trajectory(P0, V0, 0), base)
+    return float(np.linalg.norm(found - truth))
+
+
+def test_gravity_fixes_the_scale_that_a_biased_size_gets_wrong():
+    tau, points, rotations, cameras = _lob(depth_bias=0.08)
+    size_only = least_squares_parabola(tau, points, GRAVITY)
+    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
+    assert fitted is not None
+    assert _impact_error(*size_only) > 0.1
+    assert _impact_error(*fitted) < 0.03
+
+
+def test_exact_bearings_alone_fix_the_whole_parabola():
+    tau, points, rotations, cameras = _lob(depth_bias=0.08)
+    size_only = least_squares_parabola(tau, points, GRAVITY)
+    p0, v0 = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(depth_sigma=100.0))
+    np.testing.assert_allclose(p0, P0, atol=1e-3)
+    np.testing.assert_allclose(v0, V0, atol=1e-3)
+
+
+def test_gravity_fit_tolerates_pixel_noise_and_an_outlier():
+    tau, points, rotations, cameras = _lob(depth_bias=0.08, bearing_noise_px=1.0, seed=1)
+    points[12] += [0.0, 0.4, 0.3]  # a wrong box: 0.5 m (about 9 deg) off the arc
+    size_only = least_squares_parabola(tau, points, GRAVITY)
+    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
+    assert fitted is not None and _impact_error(*fitted) < 0.05
+
+
+def test_too_few_detections_give_none():
+    tau, points, rotations, cameras = _lob(n=30)
+    initial = (P0, V0)
+    assert fit_ballistic(tau[:2], points[:2], rotations[:2], cameras[:2], initial, FOCAL_PX, BallisticFitConfig()) is None
+    repeated = np.array([0.0, 0.0, 0.01, 0.01])  # four detections, two times
+    assert fit_ballistic(repeated, points[:4], rotations[:4], cameras[:4], initial, FOCAL_PX, BallisticFitConfig()) is None
+
+
+def test_detection_behind_its_camera_gives_none():
+    tau, points, rotations, cameras = _lob(n=10)
+    points[3] = cameras[3] - [1.0, 0.0, 0.0]
+    assert fit_ballistic(tau, points, rotations, cameras, (P0, V0), FOCAL_PX, BallisticFitConfig()) is None
+
+
+@pytest.mark.parametrize("broken", ["points", "camera positions", "initial guess"])
+def test_nan_input_is_named(broken):
+    tau, points, rotations, cameras = _lob(n=10)
+    initial = [P0.copy(), V0.copy()]
+    {"points": points, "camera positions": cameras, "initial guess": initial[1]}[broken][1] = np.nan
+    with pytest.raises(ValueError, match=broken):
+        fit_ballistic(tau, points, rotations, cameras, tuple(initial), FOCAL_PX, BallisticFitConfig())
+
+
+def test_wrong_shapes_are_refused():
+    tau, points, rotations, cameras = _lob(n=10)
+    with pytest.raises(ValueError, match="camera positions"):
+        fit_ballistic(tau, points, rotations, cameras[:, :2], (P0, V0), FOCAL_PX, BallisticFitConfig())
+    with pytest.raises(ValueError, match="initial guess"):
+        fit_ballistic(tau, points, rotations, cameras, (P0, V0[:2]), FOCAL_PX, BallisticFitConfig())
+
+
+@pytest.mark.parametrize("field, value", [("bearing_sigma_px", 0.0), ("depth_sigma", float("nan")), ("loss", "l2"), ("max_evaluations", 0)])
+def test_bad_config_is_refused(field, value):
+    with pytest.raises(ValueError, match=field):
+        BallisticFitConfig(**{field: value})
+
+
+def test_bad_focal_length_is_refused():
+    tau, points, rotations, cameras = _lob(n=10)
+    with pytest.raises(ValueError, match="focal_px"):
+        fit_ballistic(tau, points, rotations, cameras, (P0, V0), -1.0, BallisticFitConfig())
