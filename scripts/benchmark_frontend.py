@@ -22,6 +22,7 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from legged_catch.perception import CameraModel, Frontend, FrontendConfig  # noqa: E402
+from legged_catch.perception.ballistic_fit import BallisticFitConfig  # noqa: E402
 from legged_catch.perception.synthetic import SyntheticScene, simulate_events  # noqa: E402
 
 
@@ -32,6 +33,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--step-ms", type=float, default=5.0, help="time between updates (200 Hz reference)")
     parser.add_argument("--duration-s", type=float, default=0.25, help="simulated stream length")
     parser.add_argument("--gyro", type=float, nargs=3, default=[0.05, 0.12, 0.03], help="camera rate (rad/s, camera frame): body sway")
+    parser.add_argument("--gravity-fit", choices=("on", "off"), default="on" if BallisticFitConfig.enabled else "off", help="refit to the bearings with gravity (perception/ballistic_fit.py)")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
     return parser.parse_args()
 
@@ -68,7 +70,7 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float,
     return streams[min(streams)]
 
 
-def time_updates(events, window_us: int, step_us: int, camera: CameraModel):
+def time_updates(events, window_us: int, step_us: int, camera: CameraModel, gravity_fit: bool):
     """Per-step wall and CPU time (s) of push_events + update over ``events``, and per step
     whether that update detected the ball itself (its window gave a new detection).
 
@@ -78,7 +80,7 @@ def time_updates(events, window_us: int, step_us: int, camera: CameraModel):
     the ball was last seen, so a non-empty list does not mean the ball was found in this window.
     """
     x, y, t, p = events.x, events.y, events.t_us, events.p
-    frontend = Frontend(FrontendConfig(camera=camera, window_us=window_us))
+    frontend = Frontend(FrontendConfig(camera=camera, window_us=window_us, ballistic=BallisticFitConfig(enabled=gravity_fit)))
     frontend.push_pose(0, np.eye(4), np.eye(4))
     wall, cpu, detected = [], [], []
     last_point = None
@@ -109,7 +111,7 @@ def main() -> None:
         events = make_stream(args, camera, rate * 1e6, probes)
         print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         for window_ms in args.windows_ms:
-            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(args.step_ms * 1e3), camera)
+            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(args.step_ms * 1e3), camera, args.gravity_fit == "on")
             cpu_ms, wall_ms = np.median(cpu) * 1e3, np.median(wall) * 1e3
             detected_ms = np.median(cpu[detected]) * 1e3 if detected.any() else float("nan")
             rows.append((events.rate_ev_s / 1e6, window_ms, events.rate_ev_s * window_ms * 1e-3, cpu_ms, np.percentile(cpu, 90) * 1e3,

@@ -53,12 +53,13 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--json", type=Path, default=None, help="write per-throw results and the table here")
     parser.add_argument("--refit", choices=("euclidean", "lambda"), default="euclidean", help="frontend trajectory refit metric (paper: euclidean)")
     parser.add_argument("--size-estimator", choices=("across_motion", "long_side", "short_side"), default=DepthConfig.size_estimator, help="ball size in the image (paper: long_side)")
+    parser.add_argument("--centre", choices=("box", "leading_edge"), default=DepthConfig.centre, help="ball centre in the box (paper: box)")
     parser.add_argument("--sigma-z2", type=float, default=RansacConfig.sigma_z2, help="RANSAC depth variance relative to the bearing's (paper: 5)")
     gravity = parser.add_argument_group("gravity refit (perception/ballistic_fit.py)")
     gravity.add_argument("--gravity-fit", choices=("on", "off"), default="on" if BallisticFitConfig.enabled else "off", help="refit the parabola to the bearings, gravity fixing the scale")
     gravity.add_argument("--bearing-sigma-px", type=float, default=BallisticFitConfig.bearing_sigma_px, help="box-centre noise in pixels")
-    gravity.add_argument("--depth-sigma", type=float, default=BallisticFitConfig.depth_sigma, help="relative noise of the size-based range (prior)")
-    gravity.add_argument("--depth-independent", action="store_true", help="count each detection's size error as independent (default: one shared error)")
+    gravity.add_argument("--depth-noise-sigma", type=float, default=BallisticFitConfig.depth_noise_sigma, help="independent relative noise of each size-based range")
+    gravity.add_argument("--depth-bias-sigma", type=float, default=BallisticFitConfig.depth_bias_sigma, help="prior on the relative size bias shared by a throw's detections")
     gravity.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy"), default=BallisticFitConfig.loss, help="robust loss of the refit")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
     parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
@@ -66,12 +67,12 @@ def parse_args() -> argparse.Namespace:
 
 
 def frontend_for(recording: Recording, refit: str = "euclidean", size_estimator: str = DepthConfig.size_estimator,
-                 sigma_z2: float = RansacConfig.sigma_z2, ballistic: BallisticFitConfig = BallisticFitConfig()) -> Frontend:
+                 sigma_z2: float = RansacConfig.sigma_z2, ballistic: BallisticFitConfig = BallisticFitConfig(), centre: str = DepthConfig.centre) -> Frontend:
     """A fresh frontend with the recording's camera and ball."""
     width, height = (int(v) for v in recording.camera_size)
     camera = CameraModel(width, height, *(float(v) for v in recording.camera_intrinsics), dist=tuple(float(v) for v in recording.camera_distortion))
     return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter),
-                                   depth=DepthConfig(size_estimator=size_estimator), ransac=RansacConfig(refit_metric=refit, sigma_z2=sigma_z2), ballistic=ballistic))
+                                   depth=DepthConfig(size_estimator=size_estimator, centre=centre), ransac=RansacConfig(refit_metric=refit, sigma_z2=sigma_z2), ballistic=ballistic))
 
 
 def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float, save: Path | None):
@@ -127,8 +128,8 @@ def main() -> None:
     if args.throws_per_cell < 1:
         raise SystemExit("--throws-per-cell must be at least 1")
     cells = PAPER_TABLE
-    ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px, depth_sigma=args.depth_sigma,
-                                   depth_shared=not args.depth_independent, loss=args.loss)
+    ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px,
+                                   depth_noise_sigma=args.depth_noise_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
     source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, args.ego_motion_scale, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
@@ -138,7 +139,7 @@ def main() -> None:
     for indices, recording in tqdm(source, total=total, desc="throws", unit="throw"):
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
-        result = replay(recording, frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic), args.rate_hz)
+        result = replay(recording, frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre), args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:
             per_cell[index].append(result)
@@ -176,7 +177,7 @@ def main() -> None:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz, "ego_motion_scale": args.ego_motion_scale, "seed": args.seed, "refit": args.refit,
-                   "size_estimator": args.size_estimator, "sigma_z2": args.sigma_z2, "gravity_fit": vars(ballistic)}
+                   "size_estimator": args.size_estimator, "sigma_z2": args.sigma_z2, "centre": args.centre, "gravity_fit": vars(ballistic)}
         args.json.write_text(json.dumps(payload, indent=1))
         print(f"wrote {args.json}")
 

@@ -5,8 +5,8 @@ alone because gravity is known: scaling the arc about the camera would scale its
 size-based depth of a slow lob is a few per cent off with the same sign over many windows (an
 error no average over a short arc removes), while its long flight and large drop are where the
 gravity constraint is strongest. The refit therefore minimises the robust reprojection error of
-the detections (normalised image coordinates in each detection's camera) plus a weak prior on
-the size-based range, starting from the RANSAC parabola and using its inliers.
+the detections (normalised image coordinates in each detection's camera) plus the size-based
+ranges, whose common bias is an unknown with a weak prior, starting from the RANSAC parabola and using its inliers.
 """
 
 from __future__ import annotations
@@ -24,22 +24,24 @@ from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2
 class BallisticFitConfig:
     """Noise model and solver of the gravity refit.
 
-    ``bearing_sigma_px``: box-centre noise (pixels at the mean focal length);
-    ``depth_sigma``: relative error of the size-based range (measured: about 4.6 %, MAD 2.8 %,
-    docs/perception.md); ``depth_shared``: count the size errors as one error shared by all
-    detections (they hold their sign over many windows), so N detections weigh as much as one.
+    ``bearing_sigma_px``: box-centre noise (pixels at the mean focal length). The size-based
+    range's relative error is modelled as a bias shared by the throw's detections (they hold
+    their sign over many windows; ``depth_bias_sigma``), estimated as a seventh unknown, plus
+    independent noise per detection (``depth_noise_sigma``; measured MAD 2.8 %, about 4 % std,
+    docs/perception.md): the noise still shows how the range changes along the arc, while the
+    common scale is left to gravity and the prior on the bias.
     """
 
     enabled: bool = False
     bearing_sigma_px: float = 1.5
-    depth_sigma: float = 0.05
-    depth_shared: bool = True
+    depth_noise_sigma: float = 0.04
+    depth_bias_sigma: float = 0.02
     loss: Literal["linear", "soft_l1", "huber", "cauchy"] = "soft_l1"
     loss_scale: float = 2.0  # residuals (in sigmas) beyond which the loss grows only linearly
     max_evaluations: int = 30
 
     def __post_init__(self) -> None:
-        for name in ("bearing_sigma_px", "depth_sigma", "loss_scale"):
+        for name in ("bearing_sigma_px", "depth_noise_sigma", "depth_bias_sigma", "loss_scale"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
@@ -98,30 +100,33 @@ def fit_ballistic(
     gravity_term = 0.5 * np.asarray(gravity, dtype=float) * tau[:, None] ** 2 - positions
     n = tau.size
     bearing_weight = focal_px / config.bearing_sigma_px
-    depth_weight = 1.0 / (config.depth_sigma * (np.sqrt(n) if config.depth_shared else 1.0))
+    noise_weight, bias_weight = 1.0 / config.depth_noise_sigma, 1.0 / config.depth_bias_sigma
 
     def camera_frame(params: np.ndarray) -> np.ndarray:
-        relative = params[:3] + params[3:] * tau[:, None] + gravity_term
+        relative = params[:3] + params[3:6] * tau[:, None] + gravity_term
         return np.einsum("nji,nj->ni", rotations, relative)
 
     def residuals(params: np.ndarray) -> np.ndarray:
         q = camera_frame(params)
         bearing = (q[:, :2] / q[:, 2:] - image_xy) * bearing_weight
-        depth = (np.log(np.linalg.norm(q, axis=1)) - log_range) * depth_weight
-        return np.concatenate([bearing.ravel(), depth])
+        depth = (np.log(np.linalg.norm(q, axis=1)) + params[6] - log_range) * noise_weight
+        return np.concatenate([bearing.ravel(), depth, [params[6] * bias_weight]])
+
+    times = np.concatenate([np.repeat(tau, 2), tau])[:, None]
+    bias_column = np.concatenate([np.zeros(2 * n), np.full(n, noise_weight), [bias_weight]])[:, None]
 
     def jacobian(params: np.ndarray) -> np.ndarray:
         q = camera_frame(params)
         z = q[:, 2:]
-        # d(q_xy / q_z)/dq, then dq/dp0 = R^T and dq/dv0 = tau R^T.
+        # d(q_xy / q_z)/dq and d(log |q|)/dq, then dq/dp0 = R^T and dq/dv0 = tau R^T.
         d_image = np.concatenate([np.eye(2)[None] / z[:, :, None], -(q[:, :2] / z**2)[:, :, None]], axis=2)
-        d_bearing = np.einsum("nij,nkj->nik", d_image, rotations) * bearing_weight  # (N, 2, 3) per unit p0
-        d_depth = (q / np.sum(q * q, axis=1, keepdims=True))[:, None, :] @ np.transpose(rotations, (0, 2, 1)) * depth_weight
-        per_p0 = np.concatenate([d_bearing.reshape(2 * n, 3), d_depth.reshape(n, 3)])
-        times = np.concatenate([np.repeat(tau, 2), tau])[:, None]
-        return np.hstack([per_p0, per_p0 * times])
+        d_bearing = np.einsum("nij,nkj->nik", d_image, rotations) * bearing_weight
+        d_depth = np.einsum("ni,nki->nk", q / np.sum(q * q, axis=1, keepdims=True), rotations) * noise_weight
+        per_p0 = np.concatenate([d_bearing.reshape(2 * n, 3), d_depth])
+        return np.hstack([np.vstack([np.hstack([per_p0, per_p0 * times]), np.zeros((1, 6))]), bias_column])
 
+    start = np.append(start, 0.0)  # no size bias
     result = least_squares(residuals, start, jac=jacobian, loss=config.loss, f_scale=config.loss_scale, max_nfev=config.max_evaluations, x_scale="jac")
     if result.status < 0 or not np.isfinite(result.x).all() or not (camera_frame(result.x)[:, 2] > 0).all():
         return None
-    return result.x[:3], result.x[3:]
+    return result.x[:3], result.x[3:6]

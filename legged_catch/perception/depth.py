@@ -33,6 +33,12 @@ class DepthConfig:
     # "long_side": the paper's (Z along the optical axis); "short_side": the crescent's width.
     size_estimator: Literal["across_motion", "long_side", "short_side"] = "across_motion"
     min_flow_px: float = 0.5  # slower boxes have no reliable motion direction: long side on the view sphere
+    # Where the ball's centre is taken (across_motion only). "box": the box centre (paper). The
+    # newest events lie on the ball's leading edge, while the mask holds the sweep (early) or the
+    # newest crescent (later): the box centre trails or leads the ball along the motion (measured:
+    # 3 px ahead, median). "leading_edge": half the measured diameter behind the leading edge,
+    # midway across the motion.
+    centre: Literal["box", "leading_edge"] = "box"
     min_size_px: float = 16.0  # reference: smaller boxes (beyond ~4 m) are too noisy
     border_px: int = 2  # boxes touching the image border show a cut ball
 
@@ -41,6 +47,8 @@ class DepthConfig:
             raise ValueError(f"size_estimator must be across_motion, long_side or short_side, got {self.size_estimator!r}")
         if not self.min_flow_px >= 0:
             raise ValueError(f"min_flow_px must be >= 0, got {self.min_flow_px}")
+        if self.centre not in ("box", "leading_edge"):
+            raise ValueError(f"centre must be box or leading_edge, got {self.centre!r}")
 
 
 def depth_from_size(size_px: float, diameter_m: float, focal_px: float) -> float:
@@ -53,7 +61,8 @@ def depth_from_size(size_px: float, diameter_m: float, focal_px: float) -> float
 
 def centred_view(pixels: np.ndarray, center: tuple[float, float], camera: CameraModel) -> tuple[np.ndarray, np.ndarray]:
     """Rectified pixels (N, 2) seen by a virtual pinhole camera (focal length f) whose optical axis
-    is the bearing of ``center``; returns their virtual pixel coordinates and that unit bearing.
+    is the bearing of ``center``; returns their virtual pixel coordinates and the virtual camera's
+    rotation (rows: its axes in the camera frame; the last row is that unit bearing).
 
     The virtual camera keeps the real one's y axis in its y-z plane (its x axis is horizontal in
     the camera frame); written out in scalars because the arrays are tiny (a hull's vertices).
@@ -68,7 +77,7 @@ def centred_view(pixels: np.ndarray, center: tuple[float, float], camera: Camera
     # Normalised rays (x, y, 1) are the homogeneous pixels mapped by K^-1.
     k_inverse = np.array([[1.0 / camera.fx, 0.0, -camera.cx / camera.fx], [0.0, 1.0 / camera.fy, -camera.cy / camera.fy]])
     rays = rotation[:, :2] @ (k_inverse[:, :2] @ np.asarray(pixels, dtype=np.float64).T + k_inverse[:, 2:]) + rotation[:, 2:]
-    return (camera.focal_length * rays[:2] / rays[2]).T, rotation[2]
+    return (camera.focal_length * rays[:2] / rays[2]).T, rotation
 
 
 def extent_px(points: np.ndarray, direction: np.ndarray) -> float:
@@ -77,9 +86,10 @@ def extent_px(points: np.ndarray, direction: np.ndarray) -> float:
     return float(along.max() - along.min()) + 1.0
 
 
-def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float) -> tuple[float, np.ndarray]:
+def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float, centre: str = "box") -> tuple[float, np.ndarray]:
     """The ball's diameter (px) in the view centred on ``box`` across its flow, and the unit
-    bearing of the box centre (camera frame). Without a usable flow: the long side in that view."""
+    bearing (camera frame) of the ball centre (``DepthConfig.centre``). Without a usable flow:
+    the long side in that view and the box centre."""
     fu, fv = box.flow
     speed = math.hypot(fu, fv)
     moving = speed >= max(min_flow_px, 1e-9)
@@ -87,13 +97,21 @@ def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float) 
     ends = np.array([box.center, (box.center[0] + step[0], box.center[1] + step[1])])
     # The change of view is a homography, which keeps convex hulls: their vertices hold the extremes.
     hull = cv2.convexHull(box.pixels).reshape(-1, 2)
-    view, bearing = centred_view(np.vstack([hull, ends]), box.center, camera)
+    view, rotation = centred_view(np.vstack([hull, ends]), box.center, camera)
     points = view[:-2]
     if not moving:
         _, sides, _ = cv2.minAreaRect(points.astype(np.float32))
-        return float(max(sides)) + 1.0, bearing
-    mu, mv = view[-1] - view[-2]
-    return extent_px(points, np.array([-mv, mu]) / math.hypot(mu, mv)), bearing
+        return float(max(sides)) + 1.0, rotation[2]
+    motion = view[-1] - view[-2]
+    motion /= np.linalg.norm(motion)
+    across = np.array([-motion[1], motion[0]])
+    size_px = extent_px(points, across)
+    if centre == "box":
+        return size_px, rotation[2]
+    along, sideways = points @ motion, points @ across
+    centre_view = motion * (along.max() + 0.5 - 0.5 * size_px) + across * 0.5 * (sideways.max() + sideways.min())
+    ray = rotation.T @ np.array([centre_view[0] / camera.focal_length, centre_view[1] / camera.focal_length, 1.0])
+    return size_px, ray / np.linalg.norm(ray)
 
 
 def ball_in_camera(box: ObjectBox, camera: CameraModel, diameter_m: float, config: DepthConfig) -> np.ndarray | None:
@@ -103,7 +121,7 @@ def ball_in_camera(box: ObjectBox, camera: CameraModel, diameter_m: float, confi
     if x0 < b or y0 < b or x1 > camera.width - b or y1 > camera.height - b:
         return None
     if config.size_estimator == "across_motion":
-        size_px, bearing = across_motion_size(box, camera, config.min_flow_px)
+        size_px, bearing = across_motion_size(box, camera, config.min_flow_px, config.centre)
         if size_px < config.min_size_px:
             return None
         return depth_from_size(size_px, diameter_m, camera.focal_length) * bearing

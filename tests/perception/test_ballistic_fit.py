@@ -49,7 +49,7 @@ def test_gravity_fixes_the_scale_that_a_biased_size_gets_wrong():
 def test_exact_bearings_alone_fix_the_whole_parabola():
     tau, points, rotations, cameras = _lob(depth_bias=0.08)
     size_only = least_squares_parabola(tau, points, GRAVITY)
-    p0, v0 = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(depth_sigma=100.0))
+    p0, v0 = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(depth_bias_sigma=100.0))
     np.testing.assert_allclose(p0, P0, atol=1e-3)
     np.testing.assert_allclose(v0, V0, atol=1e-3)
 
@@ -93,7 +93,7 @@ def test_wrong_shapes_are_refused():
         fit_ballistic(tau, points, rotations, cameras, (P0, V0[:2]), FOCAL_PX, BallisticFitConfig())
 
 
-@pytest.mark.parametrize("field, value", [("bearing_sigma_px", 0.0), ("depth_sigma", float("nan")), ("loss", "l2"), ("max_evaluations", 0)])
+@pytest.mark.parametrize("field, value", [("bearing_sigma_px", 0.0), ("depth_bias_sigma", float("nan")), ("loss", "l2"), ("max_evaluations", 0)])
 def test_bad_config_is_refused(field, value):
     with pytest.raises(ValueError, match=field):
         BallisticFitConfig(**{field: value})

@@ -82,7 +82,27 @@ def test_small_or_cut_boxes_are_rejected():
 
 
 @pytest.mark.parametrize("kwargs, message", [({"size_estimator": "diagonal"}, "size_estimator"), ({"min_flow_px": -1.0}, "min_flow_px"),
-                                             ({"min_flow_px": float("nan")}, "min_flow_px")])
+                                             ({"min_flow_px": float("nan")}, "min_flow_px"), ({"centre": "middle"}, "centre")])
 def test_bad_depth_config_is_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         DepthConfig(**kwargs)
+
+
+def _pixel_of(point: np.ndarray) -> np.ndarray:
+    return np.array([CAMERA.fx * point[0] / point[2] + CAMERA.cx, CAMERA.fy * point[1] / point[2] + CAMERA.cy])
+
+
+@pytest.mark.parametrize("mask_kind", ["sweep", "crescent"])
+def test_leading_edge_centre_is_the_newest_ball_position(mask_kind):
+    end = np.array([0.05, 0.02, 2.0])
+    motion = np.array([0.0, -1.0, -0.3]) / np.linalg.norm([0.0, -1.0, -0.3])
+    if mask_kind == "sweep":  # early: the mask holds the whole sweep, the box centre trails the ball
+        mask = sphere_mask([end - s * motion for s in np.linspace(0.0, 0.08, 12)])
+    else:  # later: only the newest crescent fires, the box centre leads the ball
+        mask = sphere_mask([end]) & (1 - sphere_mask([end - 0.04 * motion]))
+    box = box_of(mask, flow_px=(0.0, -6.0))
+    truth_px = _pixel_of(end)
+    at_box = _pixel_of(ball_in_camera(box, CAMERA, DIAMETER, DepthConfig(centre="box")))
+    at_edge = _pixel_of(ball_in_camera(box, CAMERA, DIAMETER, DepthConfig(centre="leading_edge")))
+    assert np.linalg.norm(at_box - truth_px) > 3.0
+    assert np.linalg.norm(at_edge - truth_px) < 1.5
