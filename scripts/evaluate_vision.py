@@ -59,6 +59,7 @@ def parse_args() -> argparse.Namespace:
     gravity.add_argument("--gravity-fit", choices=("on", "off"), default="on" if BallisticFitConfig.enabled else "off", help="refit the parabola to the bearings, gravity fixing the scale")
     gravity.add_argument("--bearing-sigma-px", type=float, default=BallisticFitConfig.bearing_sigma_px, help="box-centre noise in pixels")
     gravity.add_argument("--depth-noise-sigma", type=float, default=BallisticFitConfig.depth_noise_sigma, help="independent relative noise of each size-based range")
+    gravity.add_argument("--depth-far-sigma", type=float, default=BallisticFitConfig.depth_far_sigma, help="relative noise of ranges that read farther than the fit")
     gravity.add_argument("--depth-bias-sigma", type=float, default=BallisticFitConfig.depth_bias_sigma, help="prior on the relative size bias shared by a throw's detections")
     gravity.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy"), default=BallisticFitConfig.loss, help="robust loss of the refit")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
@@ -129,7 +130,7 @@ def main() -> None:
         raise SystemExit("--throws-per-cell must be at least 1")
     cells = PAPER_TABLE
     ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px,
-                                   depth_noise_sigma=args.depth_noise_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
+                                   depth_noise_sigma=args.depth_noise_sigma, depth_far_sigma=args.depth_far_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
     source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, args.ego_motion_scale, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]

@@ -32,16 +32,17 @@ class BallisticFitConfig:
     common scale is left to gravity and the prior on the bias.
     """
 
-    enabled: bool = False
+    enabled: bool = True
     bearing_sigma_px: float = 1.5
     depth_noise_sigma: float = 0.04
+    depth_far_sigma: float = 0.12  # ranges that read farther than the fit: fragments (one-sided errors)
     depth_bias_sigma: float = 0.02
     loss: Literal["linear", "soft_l1", "huber", "cauchy"] = "soft_l1"
     loss_scale: float = 2.0  # residuals (in sigmas) beyond which the loss grows only linearly
     max_evaluations: int = 30
 
     def __post_init__(self) -> None:
-        for name in ("bearing_sigma_px", "depth_noise_sigma", "depth_bias_sigma", "loss_scale"):
+        for name in ("bearing_sigma_px", "depth_noise_sigma", "depth_far_sigma", "depth_bias_sigma", "loss_scale"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
@@ -100,7 +101,11 @@ def fit_ballistic(
     gravity_term = 0.5 * np.asarray(gravity, dtype=float) * tau[:, None] ** 2 - positions
     n = tau.size
     bearing_weight = focal_px / config.bearing_sigma_px
-    noise_weight, bias_weight = 1.0 / config.depth_noise_sigma, 1.0 / config.depth_bias_sigma
+    bias_weight = 1.0 / config.depth_bias_sigma
+
+    def noise_weights(params: np.ndarray, q: np.ndarray) -> np.ndarray:
+        reads_far = np.log(np.linalg.norm(q, axis=1)) + params[6] < log_range
+        return np.where(reads_far, 1.0 / config.depth_far_sigma, 1.0 / config.depth_noise_sigma)
 
     def camera_frame(params: np.ndarray) -> np.ndarray:
         relative = params[:3] + params[3:6] * tau[:, None] + gravity_term
@@ -109,11 +114,10 @@ def fit_ballistic(
     def residuals(params: np.ndarray) -> np.ndarray:
         q = camera_frame(params)
         bearing = (q[:, :2] / q[:, 2:] - image_xy) * bearing_weight
-        depth = (np.log(np.linalg.norm(q, axis=1)) + params[6] - log_range) * noise_weight
+        depth = (np.log(np.linalg.norm(q, axis=1)) + params[6] - log_range) * noise_weights(params, q)
         return np.concatenate([bearing.ravel(), depth, [params[6] * bias_weight]])
 
     times = np.concatenate([np.repeat(tau, 2), tau])[:, None]
-    bias_column = np.concatenate([np.zeros(2 * n), np.full(n, noise_weight), [bias_weight]])[:, None]
 
     def jacobian(params: np.ndarray) -> np.ndarray:
         q = camera_frame(params)
@@ -121,7 +125,9 @@ def fit_ballistic(
         # d(q_xy / q_z)/dq and d(log |q|)/dq, then dq/dp0 = R^T and dq/dv0 = tau R^T.
         d_image = np.concatenate([np.eye(2)[None] / z[:, :, None], -(q[:, :2] / z**2)[:, :, None]], axis=2)
         d_bearing = np.einsum("nij,nkj->nik", d_image, rotations) * bearing_weight
-        d_depth = np.einsum("ni,nki->nk", q / np.sum(q * q, axis=1, keepdims=True), rotations) * noise_weight
+        noise_weight = noise_weights(params, q)
+        d_depth = np.einsum("ni,nki->nk", q / np.sum(q * q, axis=1, keepdims=True), rotations) * noise_weight[:, None]
+        bias_column = np.concatenate([np.zeros(2 * n), noise_weight, [bias_weight]])[:, None]
         per_p0 = np.concatenate([d_bearing.reshape(2 * n, 3), d_depth])
         return np.hstack([np.vstack([np.hstack([per_p0, per_p0 * times]), np.zeros((1, 6))]), bias_column])
 

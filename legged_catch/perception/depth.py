@@ -38,7 +38,7 @@ class DepthConfig:
     # newest crescent (later): the box centre trails or leads the ball along the motion (measured:
     # 3 px ahead, median). "leading_edge": half the measured diameter behind the leading edge,
     # midway across the motion.
-    centre: Literal["box", "leading_edge"] = "box"
+    centre: Literal["box", "leading_edge"] = "leading_edge"
     min_size_px: float = 16.0  # reference: smaller boxes (beyond ~4 m) are too noisy
     border_px: int = 2  # boxes touching the image border show a cut ball
 

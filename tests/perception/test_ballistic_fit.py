@@ -37,8 +37,9 @@ def _impact_error(p0, v0):
     return float(np.linalg.norm(found - truth))
 
 
-def test_gravity_fixes_the_scale_that_a_biased_size_gets_wrong():
-    tau, points, rotations, cameras = _lob(depth_bias=0.08)
+@pytest.mark.parametrize("depth_bias", [0.08, 1 / 1.08 - 1])  # ranges 8 % too far; sizes 8 % too large
+def test_gravity_fixes_the_scale_that_a_biased_size_gets_wrong(depth_bias):
+    tau, points, rotations, cameras = _lob(depth_bias=depth_bias)
     size_only = least_squares_parabola(tau, points, GRAVITY)
     fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
     assert fitted is not None

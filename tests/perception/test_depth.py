@@ -68,10 +68,12 @@ def test_without_flow_the_view_sphere_long_side_is_used():
 def test_position_lies_on_the_box_centre_bearing():
     centre = np.array([0.4, 0.3, 2.0])
     box = box_of(sphere_mask([centre]), flow_px=(3.0, 0.0))
-    point = ball_in_camera(box, CAMERA, DIAMETER, DepthConfig())
+    point = ball_in_camera(box, CAMERA, DIAMETER, DepthConfig(centre="box"))
     u, v = CAMERA.fx * point[0] / point[2] + CAMERA.cx, CAMERA.fy * point[1] / point[2] + CAMERA.cy
     assert (u, v) == pytest.approx(box.center, abs=1e-6)
     np.testing.assert_allclose(point, centre, rtol=0.04, atol=0.02)
+    # A whole disc: the leading-edge centre (the default) is the box centre within a pixel.
+    np.testing.assert_allclose(ball_in_camera(box, CAMERA, DIAMETER, DepthConfig()), point, atol=0.004)
 
 
 def test_small_or_cut_boxes_are_rejected():

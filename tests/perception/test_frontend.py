@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from legged_catch.perception import Frontend, FrontendConfig
+from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.synthetic import SyntheticScene, simulate_events
 from tests.perception.scenes import ROTATION_RAD_S, TEST_CAMERA
@@ -48,14 +49,15 @@ def _feed(frontend, scene, events, t_offset_us=0, until_us=None):
     return estimates
 
 
-def _frontend():
+def _frontend(gravity_fit: bool = BallisticFitConfig.enabled):
     # Half-VGA test camera: the 10 cm ball is 12 px wide at 2.5 m, below the VGA default of 16 px.
-    return Frontend(FrontendConfig(camera=TEST_CAMERA, ball_diameter=0.10, depth=DepthConfig(min_size_px=8)))
+    return Frontend(FrontendConfig(camera=TEST_CAMERA, ball_diameter=0.10, depth=DepthConfig(min_size_px=8), ballistic=BallisticFitConfig(enabled=gravity_fit)))
 
 
-def test_impact_point_within_net_radius(sideways_throw):
+@pytest.mark.parametrize("gravity_fit", [True, False])
+def test_impact_point_within_net_radius(sideways_throw, gravity_fit):
     scene, events = sideways_throw
-    estimates = _feed(_frontend(), scene, events)
+    estimates = _feed(_frontend(gravity_fit), scene, events)
     truth, t_imp = _true_impact()
     final = estimates[max(estimates)]
     assert final.impact_point_base is not None
