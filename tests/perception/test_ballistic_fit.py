@@ -1,4 +1,5 @@
-"""The gravity refit recovers a lob's metric scale from bearings when the size-based depth is biased."""
+"""The bearing refit finds a lob's impact point when every size-based range is biased, and
+exact bearings with gravity alone fix the whole parabola (its metric scale included)."""
 
 import numpy as np
 import pytest
@@ -38,7 +39,7 @@ def _impact_error(p0, v0):
 
 
 @pytest.mark.parametrize("depth_bias", [0.08, 1 / 1.08 - 1])  # ranges 8 % too far; sizes 8 % too large
-def test_gravity_fixes_the_scale_that_a_biased_size_gets_wrong(depth_bias):
+def test_bearing_fit_finds_the_impact_that_a_biased_size_misses(depth_bias):
     tau, points, rotations, cameras = _lob(depth_bias=depth_bias)
     size_only = least_squares_parabola(tau, points, GRAVITY)
     fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
@@ -47,7 +48,8 @@ def test_gravity_fixes_the_scale_that_a_biased_size_gets_wrong(depth_bias):
     assert _impact_error(*fitted) < 0.03
 
 
-def test_exact_bearings_alone_fix_the_whole_parabola():
+def test_exact_bearings_and_gravity_alone_fix_the_whole_parabola():
+    # Without a prior on the size bias, the scale comes from gravity (the drop over 0.3 s).
     tau, points, rotations, cameras = _lob(depth_bias=0.08)
     size_only = least_squares_parabola(tau, points, GRAVITY)
     p0, v0 = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(depth_bias_sigma=100.0))
