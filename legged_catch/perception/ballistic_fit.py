@@ -1,12 +1,16 @@
-"""Metric scale from gravity: refit the throw's parabola to the detections' bearings.
+"""Refit the throw's parabola to the detections' bearings, with gravity and loose size-based ranges.
 
 Seen from a camera of known pose, a ballistic arc is metrically observable from its bearings
 alone because gravity is known: scaling the arc about the camera would scale its drop too. The
-size-based depth of a slow lob is a few per cent off with the same sign over many windows (an
-error no average over a short arc removes), while its long flight and large drop are where the
-gravity constraint is strongest. The refit therefore minimises the robust reprojection error of
-the detections (normalised image coordinates in each detection's camera) plus the size-based
-ranges, whose common bias is an unknown with a weak prior, starting from the RANSAC parabola and using its inliers.
+size-based range of a slow lob is a few per cent off, mostly too far, with the same sign over
+many windows, while its bearing is good to about a pixel. The refit therefore minimises the
+robust reprojection error of the RANSAC inliers (normalised image coordinates in each
+detection's camera) plus their size-based ranges, trusted loosely and one-sidedly, with a
+shared range bias as a seventh unknown under a weak prior. Measured (docs/perception.md): on a
+synthetic lob whose ranges are all 8 % off the impact comes out right although most of that
+bias is kept (an arc that matches the bearings crosses the catching plane, near the camera,
+close to the true crossing), and on the simulated throws holding the bias at zero changes
+one throw in 240: the gain is the bearing weighting, not a scale from gravity.
 """
 
 from __future__ import annotations
@@ -24,12 +28,12 @@ from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2
 class BallisticFitConfig:
     """Noise model and solver of the gravity refit.
 
-    ``bearing_sigma_px``: box-centre noise (pixels at the mean focal length). The size-based
+    ``bearing_sigma_px``: ball-centre noise (pixels at the mean focal length). The size-based
     range's relative error is modelled as a bias shared by the throw's detections (they hold
     their sign over many windows; ``depth_bias_sigma``), estimated as a seventh unknown, plus
-    independent noise per detection (``depth_noise_sigma``; measured MAD 2.8 %, about 4 % std,
-    docs/perception.md): the noise still shows how the range changes along the arc, while the
-    common scale is left to gravity and the prior on the bias.
+    independent noise per detection: ``depth_noise_sigma`` (measured MAD 2.8 %, about 4 % std)
+    for ranges that read closer than the fit and ``depth_far_sigma`` for those that read
+    farther, since a fragment of the ball reads too small, hence too far (docs/perception.md).
     """
 
     enabled: bool = True

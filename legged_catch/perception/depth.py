@@ -8,8 +8,10 @@ and in the first windows after release the mask holds the ball's sweep, so the l
 includes the motion extent (+8 % to +29 % on one lob). The default estimator therefore measures the ball on the view sphere,
 in a virtual pinhole camera turned to look at the box centre (where any sphere images as a
 circle of diameter f * D / range), and across the motion direction (the box's flow), where the
-sweep adds nothing; the centre is then placed at that range along its bearing. The paper's long
-side and the short side stay selectable.
+sweep adds nothing; the centre is then placed at that range along its bearing, taken half a
+diameter behind the mask's leading edge (the newest events), where the box centre trails the
+ball's sweep or leads its newest crescent. The paper's long side, the short side and the box
+centre stay selectable.
 """
 
 from __future__ import annotations
