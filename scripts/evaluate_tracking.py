@@ -52,9 +52,9 @@ def main(argv=None) -> int:
     print(f"\npolicy {source} on {device}, {args.task}, {args.num_envs} envs, {result['seconds']:.0f} s")
     reach = result["reach_mean_distance_m"]
     print(f"{'samples':>8} {'mean dist [m]':>14} {'p95 dist [m]':>13} {'fall rate':>10}"
-          + "".join(f" {'at ' + d + ' s [m]':>12}" for d in reach))
+          + "".join(f"  {'at ' + d + ' s [m]':>14}" for d in reach))
     print(f"{result['num_samples']:>8} {result['mean_distance_m']:>14.4f} {result['p95_distance_m']:>13.4f} "
-          f"{result['fall_rate']:>10.3f}" + "".join(f" {v:>12.4f}" for v in reach.values()))
+          f"{result['fall_rate']:>10.3f}" + "".join(f"  {v:>14.4f}" for v in reach.values()))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
     return 0
