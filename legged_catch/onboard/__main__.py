@@ -32,6 +32,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="consecutive frontend updates that must each move the impact point by less than "
                              "--stability-tolerance-m before the target latches")
     parser.add_argument("--stability-tolerance-m", type=float, default=NetTargetConfig.stability_tolerance_m)
+    parser.add_argument("--refine-while-latched", choices=("on", "off"),
+                        default="on" if NetTargetConfig.refine_while_latched else "off",
+                        help="let a latched target follow a median that settles again")
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")
@@ -47,7 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         policy = OnnxPolicy(args.policy, args.metadata)
         estimator = ESTIMATORS[args.estimator]()
         config = RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
-                                                     stability_tolerance_m=args.stability_tolerance_m))
+                                                     stability_tolerance_m=args.stability_tolerance_m,
+                                                     refine_while_latched=args.refine_while_latched == "on"))
         runner = OnboardRunner(policy, estimator, config)
     except (PolicyMetadataError, EstimatorUnavailable, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

@@ -13,9 +13,10 @@ predicted impact (at most ``max_latched_s`` after the latch). Early fits from a 
 detections jump by metres; waiting for the median to settle trades a few frontend periods of
 latency for a usable target. Points farther than ``max_target_offset_m`` from the nominal net,
 or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can catch.
-While latched, a median that has settled again on a newer estimate moves the latched point
-(``refine_while_latched``): the first settled estimate of a throw is its earliest and roughest,
-and the policy was trained on targets that jump.
+With ``refine_while_latched`` a median that has settled again on a newer estimate moves the latched
+point. Off by default: in the closed loop (scripts/evaluate_catch.py --aim lateral, seed 0, shipped
+policy) it caught fewer throws, 6 and 9 of the first 28 against 16 and 12 with the point held
+(docs/onboard.md).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ class NetTargetConfig:
     max_latched_s: float = 2.0
     max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
     max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
-    refine_while_latched: bool = True  # False: the first latched point stays until the release
+    refine_while_latched: bool = False  # True: a median that settles again moves the latched point
 
 
 class NetTargetSelector:
