@@ -107,15 +107,19 @@ class NetTargetSelector:
 
     def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
         self.latched_world, self.latch_t_us = point_world, t_us
-        hold_us = min(impact_t_us - t_us + self.config.hold_after_impact_s * 1e6, self.config.max_latched_s * 1e6)
-        self.release_t_us = t_us + int(hold_us)
+        self.release_t_us = self._release_time(impact_t_us)
         self.latch_count += 1
 
     def _refine(self, point_world: np.ndarray, impact_t_us: int) -> None:
         self.latched_world = point_world
-        hold_us = impact_t_us - self.latch_t_us + self.config.hold_after_impact_s * 1e6
-        self.release_t_us = self.latch_t_us + int(min(hold_us, self.config.max_latched_s * 1e6))
+        self.release_t_us = self._release_time(impact_t_us)
         self.refine_count += 1
+
+    def _release_time(self, impact_t_us: int) -> int:
+        """``hold_after_impact_s`` after the impact, at most ``max_latched_s`` after the latch."""
+        hold_us = min(impact_t_us - self.latch_t_us + self.config.hold_after_impact_s * 1e6,
+                      self.config.max_latched_s * 1e6)
+        return self.latch_t_us + int(hold_us)
 
     def target_b(self, t_us: int, transform_world_base: np.ndarray) -> np.ndarray:
         self._release_if_due(t_us)

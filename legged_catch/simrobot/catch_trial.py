@@ -32,7 +32,6 @@ class TrialConfig:
 @dataclass(frozen=True)
 class TrialResult:
     speed: float
-    aim_deviation_m: float
     aim_offset_yz_m: tuple[float, float]  # aim point - net centre along the base's y (lateral) and z (up)
     caught: bool
     crossing_distance_m: float | None
@@ -40,6 +39,10 @@ class TrialResult:
     latched_target_error_m: float | None  # |latched target - true impact point|, both in the settled base frame
     started_latched: bool  # the runner still held a latch from before when the ball left: not a clean throw
     log: EpisodeLog
+
+    @property
+    def aim_deviation_m(self) -> float:
+        return float(np.hypot(*self.aim_offset_yz_m))
 
 
 class StaticEgoMotion:
@@ -119,5 +122,5 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
     error = (None if log.latched_target_b is None
              else float(np.linalg.norm(log.latched_target_b - recording.crossing_point_base)))
     lateral, vertical = (float(v) for v in aimed.aim_offset_in_plane)
-    return TrialResult(aimed.speed, float(np.linalg.norm(aimed.aim_offset_in_plane)), (lateral, vertical), log.caught,
+    return TrialResult(aimed.speed, (lateral, vertical), log.caught,
                        log.crossing_distance_m, latency, error, bool(settle.last_flags & TargetFlags.TARGET_LATCHED), log)

@@ -20,15 +20,14 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     """
     n, dev = env.num_envs, env.device
     steps = int(round((seconds or env.max_episode_length_s) / env.dt))
-    delay = int(round(delay_s / env.dt))
     since_change = torch.zeros(n, dtype=torch.long, device=dev)
     last_target = env.target_pos_w.clone()
     first_episode = torch.ones(n, dtype=torch.bool, device=dev)
     fell = torch.zeros(n, dtype=torch.bool, device=dev)
     env.episode_length_buf[:] = 0
-    samples, distance_trace = [], []
-    reach_steps = {d: int(round(d / env.dt)) for d in reach_delays_s}
-    reach_samples = {d: [] for d in reach_delays_s}
+    distance_trace = []
+    sample_steps = {d: int(round(d / env.dt)) for d in (delay_s, *reach_delays_s)}
+    samples = {d: [] for d in sample_steps}
     obs = env.get_observations()
     with torch.inference_mode():
         for _ in range(steps):
@@ -41,21 +40,20 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
             last_target = env.target_pos_w.clone()
             dist = (env.net_pos_w - env.target_pos_w).norm(dim=1)
             distance_trace.append(dist.mean().item())
-            take = (since_change == delay) & first_episode
-            samples.append(dist[take].cpu())
-            for d, k in reach_steps.items():
-                reach_samples[d].append(dist[(since_change == k) & first_episode].cpu())
-    d = torch.cat(samples).numpy() if samples else np.zeros(0)
+            for d, k in sample_steps.items():
+                samples[d].append(dist[(since_change == k) & first_episode])
+    at = {d: torch.cat(v).cpu().numpy() if v else np.zeros(0) for d, v in samples.items()}
+    d = at[delay_s]
     return {
         "num_envs": n, "seconds": steps * env.dt, "delay_s": delay_s, "num_samples": int(d.size),
-        "mean_distance_m": float(d.mean()) if d.size else float("nan"),
+        "mean_distance_m": _mean(d),
         "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
-        "reach_mean_distance_m": {f"{d:g}": _mean(torch.cat(v)) for d, v in reach_samples.items()},
+        "reach_mean_distance_m": {f"{r:g}": _mean(at[r]) for r in reach_delays_s},
         "fall_rate": float(fell.float().mean().item()),
         "health": dict(env.unhealthy_counts),
         "mean_distance_trace_m": distance_trace,
     }
 
 
-def _mean(values: torch.Tensor) -> float:
-    return float(values.mean().item()) if values.numel() else float("nan")
+def _mean(values: np.ndarray) -> float:
+    return float(values.mean()) if values.size else float("nan")
