@@ -50,11 +50,13 @@ task_registry = TaskRegistry()
 
 
 def _register_builtin_tasks() -> None:
-    from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchCfg, AnymalCCatchFlatCfg,
-                                                  AnymalCCatchPPOCfg)
+    from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchCfg,
+                                                  AnymalCCatchFlatCfg, AnymalCCatchPaperCfg, AnymalCCatchPPOCfg)
 
     task_registry.register("anymal_c_catch", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_flat", AnymalCCatch, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg)
+    task_registry.register("anymal_c_catch_paper", AnymalCCatch, AnymalCCatchPaperCfg, AnymalCCatchPPOCfg)
+    task_registry.register("anymal_c_catch_agile", AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchPPOCfg)
 
 
 _register_builtin_tasks()

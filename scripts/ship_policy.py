@@ -32,7 +32,9 @@ from legged_catch.training.tracking import evaluate
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--task", default="anymal_c_catch", choices=task_registry.names())
+    p.add_argument("--task", default="anymal_c_catch", choices=task_registry.names(), help="task the run trained on")
+    p.add_argument("--eval_task", default=None, choices=task_registry.names(),
+                   help="task whose targets the tracking evaluation draws (default: --task); the same observations")
     add_checkpoint_args(p)
     p.add_argument("--log_root", default=str(LOG_ROOT))
     p.add_argument("--out", default=str(RESOURCES_DIR / "policies" / "anymal_c_catch"))
@@ -45,9 +47,11 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    env_cfg, runner_cfg = task_registry.make_cfgs(args.task, {"env": {"num_envs": args.eval_envs},
-                                                             "domain_rand": {"push_robots": False}})
-    env = task_registry.make_env(args.task, env_cfg, device)
+    eval_task = args.eval_task or args.task
+    _, runner_cfg = task_registry.make_cfgs(args.task)
+    env_cfg, _ = task_registry.make_cfgs(eval_task, {"env": {"num_envs": args.eval_envs},
+                                                     "domain_rand": {"push_robots": False}})
+    env = task_registry.make_env(eval_task, env_cfg, device)
     runner = make_runner(env, runner_cfg, None, device)
     runner.load(str(ckpt), map_location=device)
     shutil.copy(ckpt, out / SHIPPED_CHECKPOINT)
@@ -59,7 +63,8 @@ def main(argv=None) -> int:
 
     metrics = evaluate(env, actor_policy(runner, device))
     metrics.pop("mean_distance_trace_m")
-    metrics.update({"checkpoint": ckpt.name, "run": run.name, "device": device, "onnx_max_abs_diff": diff})
+    metrics.update({"task": args.task, "eval_task": eval_task, "checkpoint": ckpt.name, "run": run.name,
+                    "device": device, "onnx_max_abs_diff": diff})
     scalars = load_run_scalars(run)  # includes the runs this one was resumed from
     if scalars:
         plot(scalars, out / "learning_curve.png", f"{args.task}: {run.name}")

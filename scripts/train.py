@@ -4,11 +4,13 @@
     python scripts/train.py                                  # GPU if present, else a small CPU run
     python scripts/train.py --task anymal_c_catch --num_envs 4096 --max_iterations 300 --headless
     python scripts/train.py --resume --load_run -1           # continue the newest run
+    python scripts/train.py --max_minutes 10                 # stop after 10 minutes of training
     torchrun --nproc_per_node=2 scripts/train.py --num_envs 4096   # 2 GPUs, 4096 envs each
 
 Logs, TensorBoard events, the resolved configs and checkpoints go to logs/<task>/<time>_<run>/
-(written by rank 0 only). Ctrl-C (or SIGTERM) saves a checkpoint before exiting; --resume
-continues iteration count and optimizer state (on every rank).
+(written by rank 0 only). Ctrl-C (or SIGTERM) saves a checkpoint before exiting; so does the end of
+--max_minutes (counted from the first iteration: model compile excluded). --resume continues
+iteration count and optimizer state (on every rank).
 """
 
 from __future__ import annotations
@@ -41,16 +43,31 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--headless", action="store_true", help="accepted for legged_gym compatibility; training never renders")
     p.add_argument("--log_root", default=None, help="folder for runs (default: <repo>/logs)")
     p.add_argument("--save_interval", type=int, default=None, help="checkpoint every N iterations")
-    return p.parse_args(argv)
+    p.add_argument("--max_minutes", type=float, default=None,
+                   help="stop after this many minutes of training (compile excluded), saving a checkpoint")
+    args = p.parse_args(argv)
+    if args.max_minutes is not None and args.max_minutes <= 0:
+        p.error(f"--max_minutes must be > 0, got {args.max_minutes}")
+    return args
+
+
+class TimeBudgetReached(Exception):
+    """Raised by the --max_minutes alarm inside the learning loop."""
 
 
 def _raise_keyboard_interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def _raise_time_budget_reached(signum, frame):
+    raise TimeBudgetReached
+
+
 def train(args: argparse.Namespace) -> Runner:
     """Build env and runner from ``args``, learn, and return the runner (checkpoints on rank 0)."""
     group = ProcessGroup.from_env()
+    if args.max_minutes is not None and group.distributed:
+        raise SystemExit("error: --max_minutes is for single-process runs (ranks would stop at different iterations)")
     device = args.device or (f"cuda:{group.local_rank}" if group.distributed and torch.cuda.is_available()
                              else default_device())
     on_cpu = device == "cpu"
@@ -88,17 +105,26 @@ def train(args: argparse.Namespace) -> Runner:
             print(f"[train] resumed from {resume_from}; continuing at iteration {runner.current_learning_iteration}")
 
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+    if args.max_minutes is not None:
+        signal.signal(signal.SIGALRM, _raise_time_budget_reached)
+        signal.setitimer(signal.ITIMER_REAL, args.max_minutes * 60.0)
     t1 = time.time()
     try:
         runner.learn(num_learning_iterations=iterations, init_at_random_ep_len=True)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, TimeBudgetReached) as stop:
         if log_dir:
             path = log_dir / f"model_{runner.current_learning_iteration}.pt"
             runner.save(str(path))
-            print(f"\n[train] interrupted: saved {path}")
-        raise
+            runner.logger.stop_logging_writer()  # flush the TensorBoard events of the last iterations
+            why = "time budget reached" if isinstance(stop, TimeBudgetReached) else "interrupted"
+            print(f"\n[train] {why} after {time.time() - t1:.1f} s of training: saved {path}")
+        if isinstance(stop, KeyboardInterrupt):
+            raise
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
     if group.is_main:
-        print(f"[train] done: {iterations} iterations in {time.time() - t1:.1f} s; sim health {env.unhealthy_counts}")
+        print(f"[train] done: iteration {runner.current_learning_iteration} after {time.time() - t1:.1f} s of training; "
+              f"sim health {env.unhealthy_counts}")
     return runner
 
 

@@ -45,7 +45,7 @@ class LeggedRobot(VecEnv):
                                       **cfg.control.actuator_params)
         self.domain = DomainRandomizer(cfg.domain_rand, self.sim, self.base_body, self.gen)
         self.reward_manager = RewardManager(cfg.rewards.scales, self.dt, self.num_envs, self.device,
-                                            cfg.rewards.only_positive_rewards)
+                                            cfg.rewards.only_positive_rewards, cfg.rewards.termination_penalty)
         self.reset_idx(torch.arange(self.num_envs, device=self.device))
         self._refresh_state()
         self.obs_groups = self._build_observation_groups()
@@ -164,7 +164,8 @@ class LeggedRobot(VecEnv):
         self._post_physics_step_callback()
         self._check_termination()
         unhealthy = self._check_health()
-        rew = self.reward_manager.compute(self)
+        fell = self.reset_buf & ~self.time_out_buf & ~unhealthy
+        rew = self.reward_manager.compute(self, fell)
         rew = torch.where(unhealthy, torch.zeros_like(rew), rew)
         self.extras = {"time_outs": self.time_out_buf.clone(), "log": {}}
         env_ids = self.reset_buf.nonzero(as_tuple=False).flatten()

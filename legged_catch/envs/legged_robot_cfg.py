@@ -71,6 +71,7 @@ class LeggedRobotCfg(ConfigNode):
     class rewards(ConfigNode):
         scales: dict = {}
         only_positive_rewards = True
+        termination_penalty = 0.0  # charged once per fall (base or thigh contact), after the clip
 
     class health(ConfigNode):
         """What to do with worlds whose buffers overflow or whose state stops being finite."""

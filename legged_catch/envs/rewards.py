@@ -2,6 +2,8 @@
 
 Weights are per second and multiplied by the policy period, as in legged_gym, so they do not
 change meaning with the control rate. Each term's episode sum is logged as ``Episode_Reward/<name>``.
+A termination penalty is charged once per fall, after the positive clip (legged_gym's order), so
+clipping cannot hide it.
 """
 
 from __future__ import annotations
@@ -24,19 +26,30 @@ class RewardManager:
     """Sums the non-zero-weight terms each step and keeps their per-episode sums."""
 
     def __init__(self, weights: dict[str, float], dt: float, num_envs: int, device: torch.device,
-                 only_positive: bool):
+                 only_positive: bool, termination_penalty: float = 0.0):
         REWARDS.require(weights)
+        if termination_penalty < 0.0:
+            raise ValueError(f"termination_penalty is subtracted, so give it >= 0, got {termination_penalty}")
         self.weights = {k: float(w) * dt for k, w in weights.items() if w != 0.0}
         self.only_positive = only_positive
-        self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in self.weights}
+        self.termination_penalty = float(termination_penalty)
+        names = list(self.weights) + (["termination"] if self.termination_penalty else [])
+        self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in names}
 
-    def compute(self, env: "LeggedRobot") -> torch.Tensor:
+    def compute(self, env: "LeggedRobot", terminated: torch.Tensor) -> torch.Tensor:
+        """This step's reward; ``terminated`` marks worlds whose episode ended by a fall."""
         total = torch.zeros(env.num_envs, device=env.device)
         for name, weight in self.weights.items():
             value = REWARDS[name](env) * weight
             total += value
             self.episode_sums[name] += value
-        return total.clamp(min=0.0) if self.only_positive else total
+        if self.only_positive:
+            total = total.clamp(min=0.0)
+        if self.termination_penalty:
+            penalty = terminated.float() * -self.termination_penalty
+            total += penalty
+            self.episode_sums["termination"] += penalty
+        return total
 
     def pop_episode_logs(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, torch.Tensor]:
         """Mean per-second reward of each term over the finished episodes, then zero their sums."""

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from legged_catch.envs.rewards import REWARDS
+from legged_catch.envs.rewards import REWARDS, RewardManager
 
 
 def _rotate_inverse(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -55,6 +55,7 @@ def test_reward_terms_match_hand_computation(constructed):
         net_w = qpos[i, 0:3] + rot.reshape(3, 3) @ np.array([0.0, 0.0, 0.5])
         target = env.target_pos_w[i].numpy()
         expected["tracking"].append(np.exp(-10.0 * np.sum((target - net_w) ** 2)))
+        expected["tracking_fine"].append(np.exp(-100.0 * np.sum((target - net_w) ** 2)))
         expected["lin_vel_z"].append(v_b[2] ** 2)
         expected["ang_vel_xy"].append(w_b[0] ** 2 + w_b[1] ** 2)
         expected["dof_vel"].append(np.sum(qd ** 2))
@@ -67,8 +68,51 @@ def test_reward_terms_match_hand_computation(constructed):
         np.testing.assert_allclose(got, np.array(values), rtol=2e-4, atol=1e-6, err_msg=name)
 
 
-def test_weights_are_the_papers_times_the_policy_period(flat_env):
+PAPER_WEIGHTS = {"tracking": 4.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05, "dof_vel": -3e-6, "dof_acc": -5e-7,
+                 "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
+
+
+def test_weights_are_the_papers_plus_the_sharp_term_times_the_policy_period(flat_env):
     weights = flat_env.reward_manager.weights
-    paper = {"tracking": 4.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05, "dof_vel": -3e-6, "dof_acc": -5e-7,
-             "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
-    assert weights == pytest.approx({k: v * 0.02 for k, v in paper.items()})
+    assert weights == pytest.approx({k: v * 0.02 for k, v in {**PAPER_WEIGHTS, "tracking_fine": 2.0}.items()})
+    assert flat_env.reward_manager.termination_penalty == 5.0
+
+
+def test_paper_variant_has_exactly_the_papers_reward():
+    from legged_catch.registry import task_registry
+
+    cfg, _ = task_registry.make_cfgs("anymal_c_catch_paper")
+    assert cfg.rewards.scales == PAPER_WEIGHTS
+    assert cfg.rewards.termination_penalty == 0.0
+    manager = RewardManager(cfg.rewards.scales, 0.02, 2, torch.device("cpu"), True, cfg.rewards.termination_penalty)
+    assert "termination" not in manager.episode_sums
+
+
+def test_fall_penalty_is_charged_once_after_the_positive_clip(flat_env):
+    """Clipping would hide a negative term; the fall penalty comes after it, and only where a world fell."""
+    manager = RewardManager({"action_rate": -1.0}, 0.02, flat_env.num_envs, flat_env.device, True, 5.0)
+    flat_env.actions, flat_env.last_actions = torch.ones(flat_env.num_envs, 12), torch.zeros(flat_env.num_envs, 12)
+    fell = torch.zeros(flat_env.num_envs, dtype=torch.bool)
+    fell[[1, 4]] = True
+    reward = manager.compute(flat_env, fell)
+    assert reward.tolist() == pytest.approx([-5.0 if i in (1, 4) else 0.0 for i in range(flat_env.num_envs)])
+    logs = manager.pop_episode_logs(torch.tensor([1, 2]), 20.0)
+    assert float(logs["Episode_Reward/termination"]) == pytest.approx(-5.0 / 2 / 20.0)
+
+
+def test_negative_termination_penalty_is_refused():
+    with pytest.raises(ValueError, match="termination_penalty"):
+        RewardManager({}, 0.02, 2, torch.device("cpu"), True, -1.0)
+
+
+def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env):
+    env = fresh_flat_env
+    qpos = env.sim.qpos.clone()
+    qpos[0, 2] = 0.15  # world 0: base and thighs on the ground -> termination by contact
+    env.sim.set_state(torch.arange(env.num_envs), qpos, torch.zeros_like(env.sim.qvel))
+    env.episode_length_buf[1] = env.max_episode_length - 1  # world 1: times out on this step
+    overflows_before = env.unhealthy_counts["overflow"]
+    _, reward, dones, extras = env.step(torch.zeros(env.num_envs, 12))
+    assert dones[0] and dones[1] and not extras["time_outs"][0] and extras["time_outs"][1]
+    assert env.unhealthy_counts["overflow"] == overflows_before
+    assert reward[0] == pytest.approx(-5.0) and reward[1] >= 0.0

@@ -58,3 +58,24 @@ def test_export_matches_torch_and_embeds_metadata(trained_root, tmp_path, capsys
     assert sum(t["size"] for t in meta["observation"]) == 48
     assert meta["joint_names"][:3] == ["LF_HAA", "LF_HFE", "LF_KFE"] and meta["action_scale"] == 0.5
     assert meta["control_dt"] == 0.02 and meta["net_offset_b"] == [0.0, 0.0, 0.5]
+
+
+def test_time_budget_stops_training_and_saves_a_checkpoint(tmp_path, capsys):
+    assert load_script("train").main(["--num_envs", "8", "--max_iterations", "100000", "--device", "cpu",
+                                      "--log_root", str(tmp_path), "--run_name", "budget",
+                                      "--max_minutes", "0.05"]) == 0
+    assert "time budget reached" in capsys.readouterr().out
+    run = next((tmp_path / "anymal_c_catch").glob("*_budget"))
+    saved = sorted(run.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    last = torch.load(saved[-1], weights_only=False)
+    assert 0 < last["iter"] < 1000  # stopped by the clock, not by the iteration count
+    steps, _ = load_run_scalars(run)["Train/mean_reward"]
+    assert steps[-1] >= last["iter"] - 1  # the events of the last iterations were flushed
+
+
+def test_time_budget_must_be_positive(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        load_script("train").main(["--max_minutes", "0"])
+    assert "--max_minutes must be > 0" in capsys.readouterr().err

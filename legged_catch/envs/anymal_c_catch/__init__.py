@@ -1,6 +1,8 @@
 """ANYmal C with a landing net learns to put the net at a target point (paper Sec. IV-B)."""
 
-from legged_catch.envs.anymal_c_catch.config import AnymalCCatchCfg, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg
+from legged_catch.envs.anymal_c_catch.config import (AnymalCCatchAgileCfg, AnymalCCatchCfg, AnymalCCatchFlatCfg,
+                                                     AnymalCCatchPaperCfg, AnymalCCatchPPOCfg)
 from legged_catch.envs.anymal_c_catch.task import AnymalCCatch
 
-__all__ = ["AnymalCCatch", "AnymalCCatchCfg", "AnymalCCatchFlatCfg", "AnymalCCatchPPOCfg"]
+__all__ = ["AnymalCCatch", "AnymalCCatchAgileCfg", "AnymalCCatchCfg", "AnymalCCatchFlatCfg", "AnymalCCatchPaperCfg",
+           "AnymalCCatchPPOCfg"]

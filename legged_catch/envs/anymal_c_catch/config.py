@@ -40,13 +40,29 @@ class AnymalCCatchCfg(LeggedRobotCfg):
 
     class rewards(LeggedRobotCfg.rewards):
         tracking_sigma = 0.1  # r_tr = exp(-|p_target - p_net|^2 / sigma), the paper's exp(-10 d^2)
-        scales = {"tracking": 4.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05, "dof_vel": -3e-6, "dof_acc": -5e-7,
-                  "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
+        tracking_fine_sigma = 0.01  # a sharper bell: the paper's term is nearly flat inside the net's radius
+        scales = {"tracking": 4.0, "tracking_fine": 2.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05,
+                  "dof_vel": -3e-6, "dof_acc": -5e-7, "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
+        termination_penalty = 5.0  # about half the value of a standing robot: falls cost more than lost reward
 
 
 class AnymalCCatchFlatCfg(AnymalCCatchCfg):
     class terrain(AnymalCCatchCfg.terrain):
         kind = "flat"
+
+
+class AnymalCCatchPaperCfg(AnymalCCatchCfg):
+    """The paper's reward exactly (Sec. IV-B): no sharp tracking term, no fall penalty."""
+    class rewards(AnymalCCatchCfg.rewards):
+        scales = {k: v for k, v in AnymalCCatchCfg.rewards.scales.items() if k != "tracking_fine"}
+        termination_penalty = 0.0
+
+
+class AnymalCCatchAgileCfg(AnymalCCatchCfg):
+    """Targets change more often and reach further up and down: more practice at fast reaches."""
+    class targets(AnymalCCatchCfg.targets):
+        range_z = 0.25
+        resample_probability = 0.5
 
 
 class AnymalCCatchPPOCfg(ConfigNode):

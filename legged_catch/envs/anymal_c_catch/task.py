@@ -80,7 +80,16 @@ def impact_point_b(env: AnymalCCatch) -> torch.Tensor:
     return env.target_pos_b
 
 
+def _tracking_bell(env: AnymalCCatch, sigma: float) -> torch.Tensor:
+    error = torch.sum(torch.square(env.target_pos_w - env.net_pos_w), dim=1)
+    return torch.exp(-error / sigma)
+
+
 @reward("tracking")
 def tracking(env: AnymalCCatch) -> torch.Tensor:
-    error = torch.sum(torch.square(env.target_pos_w - env.net_pos_w), dim=1)
-    return torch.exp(-error / env.cfg.rewards.tracking_sigma)
+    return _tracking_bell(env, env.cfg.rewards.tracking_sigma)
+
+
+@reward("tracking_fine")
+def tracking_fine(env: AnymalCCatch) -> torch.Tensor:
+    return _tracking_bell(env, env.cfg.rewards.tracking_fine_sigma)
