@@ -57,7 +57,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--aim", choices=tuple(AIM_REGIONS), default="disk",
                         help="aim points: the whole 0.6 m disk around the net (the issue's definition), or "
                              "its band within +-0.15 m of the net's height (the paper's sideways working range)")
-    parser.add_argument("--refine", choices=("on", "off"), default="off",
+    parser.add_argument("--refine-while-latched", choices=("on", "off"), default="off",
                         help="the runner's refine_while_latched (a latched target follows a median that settles again)")
     parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
                         help="the runner's impact estimator (none: the net target stays nominal)")
@@ -129,7 +129,7 @@ def main() -> int:
     bins, started = [], time.perf_counter()
     with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
             RunnerProcess(policy_path, sim_socket.address, ("--estimator", args.estimator,
-                                                              "--refine-while-latched", args.refine)) as runner:
+                                                              "--refine-while-latched", args.refine_while_latched)) as runner:
         sim_socket.peer = runner.address
         bridge = LockstepBridge(robot, sim_socket, metadata.control_dt, NetRing(metadata.net_offset_b))
         for b, (label, speed_range, paper) in enumerate(SPEED_BINS):
@@ -150,7 +150,8 @@ def main() -> int:
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
     report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None,
               "estimator": args.estimator, "actuator": args.actuator, "camera_pitch_up_deg": sim_config.camera.pitch_up_deg,
-              "seed": args.seed, "aim": args.aim, "refine": args.refine, "throws_per_bin": args.throws_per_bin,
+              "seed": args.seed, "aim": args.aim, "refine_while_latched": args.refine_while_latched,
+              "throws_per_bin": args.throws_per_bin,
               "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
     print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
           f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11} {'fell':>4}")

@@ -38,7 +38,8 @@ class ObsTerm:
 
 
 class ObservationGroup:
-    """Concatenates named terms; adds uniform noise when ``noisy``."""
+    """Concatenates named terms; adds uniform noise when ``noisy`` (drawn from the env's own generator,
+    so that a seeded run repeats whatever else uses torch's global one)."""
 
     def __init__(self, terms: list[ObsTerm], noisy: bool, clip: float):
         OBSERVATIONS.require(t.name for t in terms)
@@ -52,7 +53,8 @@ class ObservationGroup:
             if raw.shape[1] != term.size:
                 raise RuntimeError(f"observation {term.name!r} has size {raw.shape[1]}, layout says {term.size}")
             if self.noisy and term.noise > 0:
-                raw = raw + (2.0 * torch.rand_like(raw) - 1.0) * term.noise
+                u = torch.rand(raw.shape, device=raw.device, dtype=raw.dtype, generator=env.gen)
+                raw = raw + (2.0 * u - 1.0) * term.noise
             parts.append(raw * term.scale)
         return torch.cat(parts, dim=1).clamp(-self.clip, self.clip)
 

@@ -92,3 +92,25 @@ def test_anymal_c_runs_the_shipped_actuator_net_by_default(flat_env):
 
     assert isinstance(flat_env.actuator, NetActuator)
     assert flat_env.cfg.control.actuator == "net"
+
+
+def test_a_seeded_rollout_repeats_whatever_torchs_global_generator_does(rough_env):
+    """Noise, resets and randomisation draw from the env's own generators: evaluations repeat."""
+    import copy
+
+    env = rough_env
+    gen_state, rng = env.gen.get_state(), copy.deepcopy(env._rng)
+
+    def rollout(global_seed: int) -> torch.Tensor:
+        env.gen.set_state(gen_state)
+        env._rng = copy.deepcopy(rng)
+        torch.manual_seed(global_seed)
+        env.reset_idx(torch.arange(env.num_envs))
+        env._refresh_state()
+        policy_obs = []
+        for _ in range(10):
+            obs, *_ = env.step(torch.zeros(env.num_envs, env.num_actions))
+            policy_obs.append(obs["policy"].clone())
+        return torch.stack(policy_obs)
+
+    assert torch.equal(rollout(1), rollout(2))
