@@ -38,12 +38,18 @@ class NetTargetConfig:
     max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
     max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
     refine_while_latched: bool = False  # True: a median that settles again moves the latched point
+    stable_latch_within_s: float | None = None  # a settled median latches only this near the impact (None: any time)
+    tolerance_reference_s: float | None = None  # tolerance shrinks by reference / time to impact beyond it (None: fixed)
 
 
 class NetTargetSelector:
     def __init__(self, net_offset_b: np.ndarray, config: NetTargetConfig = NetTargetConfig()):
         if config.latch_after_stable_updates < 1 or not config.stability_tolerance_m > 0:
             raise ValueError(f"latch_after_stable_updates must be >= 1 and stability_tolerance_m > 0, got {config}")
+        for name in ("stable_latch_within_s", "tolerance_reference_s"):
+            value = getattr(config, name)
+            if value is not None and not value > 0:
+                raise ValueError(f"{name} must be positive or None, got {value}")
         self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
         self.config = config
         self.latched_world: np.ndarray | None = None
@@ -87,7 +93,7 @@ class NetTargetSelector:
                 # Only a new detection can show that the median has settled.
                 self._previous_detections = num_detections
                 settled = (self._previous_point_w is not None
-                           and np.linalg.norm(point_w - self._previous_point_w) < self.config.stability_tolerance_m)
+                           and np.linalg.norm(point_w - self._previous_point_w) < self._tolerance_m(time_to_impact_s))
                 self.stable_updates = self.stable_updates + 1 if settled else 0
                 self._previous_point_w = point_w
         else:
@@ -101,9 +107,21 @@ class NetTargetSelector:
             if self.stable_updates >= self.config.latch_after_stable_updates and not np.array_equal(
                     point_world, self.latched_world):
                 self._refine(point_world, impact_t_us)
-        elif (self.stable_updates >= self.config.latch_after_stable_updates
+        elif ((self.stable_updates >= self.config.latch_after_stable_updates and self._stable_latch_allowed(impact_t_us - t_us))
               or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
             self._latch(t_us, point_world, impact_t_us)
+
+    def _tolerance_m(self, time_to_impact_s: float) -> float:
+        """Stability tolerance: with time to spare waiting is cheap, so a settled median must settle tighter."""
+        reference = self.config.tolerance_reference_s
+        if reference is None or time_to_impact_s <= reference:
+            return self.config.stability_tolerance_m
+        return self.config.stability_tolerance_m * reference / time_to_impact_s
+
+    def _stable_latch_allowed(self, time_left_us: int) -> bool:
+        """Early medians that merely look settled are often off; more detections come by waiting."""
+        within = self.config.stable_latch_within_s
+        return within is None or time_left_us < within * 1e6
 
     def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
         self.latched_world, self.latch_t_us = point_world, t_us
