@@ -209,8 +209,7 @@ def evaluate(throws: list[ThrowUpdates], config: NetTargetConfig, edges: tuple[f
 def config_grid(args: argparse.Namespace) -> list[NetTargetConfig]:
     """Every combination of the swept NetTargetConfig fields (the other fields keep their defaults)."""
     swept = {"latch_after_stable_updates": args.stable_updates, "stability_tolerance_m": args.tolerance_m,
-             "commit_time_to_impact_s": args.commit_s, "stable_latch_within_s": args.stable_within_s,
-             "tolerance_reference_s": args.tolerance_reference_s}
+             "commit_time_to_impact_s": args.commit_s, "stable_latch_within_s": args.stable_within_s}
     return [NetTargetConfig(**dict(zip(swept, values))) for values in itertools.product(*swept.values())]
 
 
@@ -238,8 +237,6 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     sweep.add_argument("--commit-s", type=float, nargs="+", default=[NetTargetConfig.commit_time_to_impact_s])
     sweep.add_argument("--stable-within-s", type=_optional_float, nargs="+", default=[NetTargetConfig.stable_latch_within_s],
                        help="a settled median latches only this near the impact ('none': any time)")
-    sweep.add_argument("--tolerance-reference-s", type=_optional_float, nargs="+", default=[NetTargetConfig.tolerance_reference_s],
-                       help="the tolerance shrinks as reference / time to impact beyond it ('none': fixed)")
     parser.add_argument("--top", type=int, default=10, help="print the per-bin table of the best N configs (by usable share, then within the net radius, then time left)")
     parser.add_argument("--json", type=Path, default=None, help="write every config's summary here")
     args = parser.parse_args(argv)

@@ -18,6 +18,10 @@ from legged_catch.onboard.service import serve
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 
 
+def _optional_seconds(text: str) -> float | None:
+    return None if text.lower() == "none" else float(text)
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="python -m legged_catch.onboard", description=__doc__)
     parser.add_argument("--policy", required=True, type=Path, help="exported policy.onnx")
@@ -32,6 +36,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="consecutive frontend updates that must each move the impact point by less than "
                              "--stability-tolerance-m before the target latches")
     parser.add_argument("--stability-tolerance-m", type=float, default=NetTargetConfig.stability_tolerance_m)
+    parser.add_argument("--stable-latch-within-s", type=_optional_seconds, default=NetTargetConfig.stable_latch_within_s,
+                        help="a settled median latches only once the impact is predicted this near ('none': at any "
+                             "time, the rule before docs/latch.md)")
     parser.add_argument("--refine-while-latched", choices=("on", "off"),
                         default="on" if NetTargetConfig.refine_while_latched else "off",
                         help="let a latched target follow a median that settles again")
@@ -51,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         estimator = ESTIMATORS[args.estimator]()
         config = RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
                                                      stability_tolerance_m=args.stability_tolerance_m,
+                                                     stable_latch_within_s=args.stable_latch_within_s,
                                                      refine_while_latched=args.refine_while_latched == "on"))
         runner = OnboardRunner(policy, estimator, config)
     except (PolicyMetadataError, EstimatorUnavailable, ValueError) as err:

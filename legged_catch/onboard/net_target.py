@@ -4,7 +4,9 @@ Before a throw the target is the net's own nominal position (the policy stands s
 frontend's median-filtered impact point has settled, i.e. ``latch_after_stable_updates``
 consecutive updates that brought a new detection each moved it by less than
 ``stability_tolerance_m`` (a median that merely stands still between detections proves
-nothing), or once the last plausible estimate's impact is less than ``commit_time_to_impact_s`` away,
+nothing) and the predicted impact is less than ``stable_latch_within_s`` away (medians that look
+settled earlier are often off, and waiting brings detections), or once the last plausible
+estimate's impact is less than ``commit_time_to_impact_s`` away,
 even if the frontend has lost the ball since (a late guess beats no manoeuvre: slow lobs leave
 the camera's view early and the frontend then forgets the throw), the robot commits: the
 point is latched in the *world* frame, so that the base-frame target the policy sees moves
@@ -38,18 +40,17 @@ class NetTargetConfig:
     max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
     max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
     refine_while_latched: bool = False  # True: a median that settles again moves the latched point
-    stable_latch_within_s: float | None = None  # a settled median latches only this near the impact (None: any time)
-    tolerance_reference_s: float | None = None  # tolerance shrinks by reference / time to impact beyond it (None: fixed)
+    # A settled median latches only once the impact is this near (None: at any time, the rule before
+    # docs/latch.md); the commit above still latches later. Chosen on recorded throws (docs/latch.md).
+    stable_latch_within_s: float | None = 0.4
 
 
 class NetTargetSelector:
     def __init__(self, net_offset_b: np.ndarray, config: NetTargetConfig = NetTargetConfig()):
         if config.latch_after_stable_updates < 1 or not config.stability_tolerance_m > 0:
             raise ValueError(f"latch_after_stable_updates must be >= 1 and stability_tolerance_m > 0, got {config}")
-        for name in ("stable_latch_within_s", "tolerance_reference_s"):
-            value = getattr(config, name)
-            if value is not None and not value > 0:
-                raise ValueError(f"{name} must be positive or None, got {value}")
+        if config.stable_latch_within_s is not None and not config.stable_latch_within_s > 0:
+            raise ValueError(f"stable_latch_within_s must be positive or None, got {config.stable_latch_within_s}")
         self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
         self.config = config
         self.latched_world: np.ndarray | None = None
@@ -93,7 +94,7 @@ class NetTargetSelector:
                 # Only a new detection can show that the median has settled.
                 self._previous_detections = num_detections
                 settled = (self._previous_point_w is not None
-                           and np.linalg.norm(point_w - self._previous_point_w) < self._tolerance_m(time_to_impact_s))
+                           and np.linalg.norm(point_w - self._previous_point_w) < self.config.stability_tolerance_m)
                 self.stable_updates = self.stable_updates + 1 if settled else 0
                 self._previous_point_w = point_w
         else:
@@ -110,13 +111,6 @@ class NetTargetSelector:
         elif ((self.stable_updates >= self.config.latch_after_stable_updates and self._stable_latch_allowed(impact_t_us - t_us))
               or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
             self._latch(t_us, point_world, impact_t_us)
-
-    def _tolerance_m(self, time_to_impact_s: float) -> float:
-        """Stability tolerance: with time to spare waiting is cheap, so a settled median must settle tighter."""
-        reference = self.config.tolerance_reference_s
-        if reference is None or time_to_impact_s <= reference:
-            return self.config.stability_tolerance_m
-        return self.config.stability_tolerance_m * reference / time_to_impact_s
 
     def _stable_latch_allowed(self, time_left_us: int) -> bool:
         """Early medians that merely look settled are often off; more detections come by waiting."""

@@ -23,6 +23,9 @@ from legged_catch.onboard.net_target import NetTargetConfig
 from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+# The scripted estimators below report a constant 0.4 s to impact; these runner tests exercise the
+# settled-median latch without the time window (tests/onboard/test_net_target.py covers the window).
+ANY_TIME_LATCH = RunnerConfig(target=NetTargetConfig(stable_latch_within_s=None))
 
 
 @dataclass
@@ -83,7 +86,7 @@ def run_steps(runner, metadata, t_end_us: int, step_us: int = 5000, t_start_us: 
 
 @pytest.fixture
 def runner(policy_path):
-    return OnboardRunner(OnnxPolicy(policy_path), ScriptedEstimator(ball_from_us=200_000))
+    return OnboardRunner(OnnxPolicy(policy_path), ScriptedEstimator(ball_from_us=200_000), ANY_TIME_LATCH)
 
 
 def test_policy_at_50_hz_and_frontend_at_100_hz(runner, metadata):
@@ -132,7 +135,7 @@ def test_latch_needs_new_detections_and_a_plausible_point(policy_path, metadata,
             self.updates.append(t_us)
             return CountedEstimate(np.array(point), 0.4, np.zeros((count, 3)))
 
-    runner = OnboardRunner(OnnxPolicy(policy_path), Counting())
+    runner = OnboardRunner(OnnxPolicy(policy_path), Counting(), ANY_TIME_LATCH)
     run_steps(runner, metadata, 200_000)
     assert runner.target.latched is latches
 
@@ -268,7 +271,7 @@ class Refining(ScriptedEstimator):
 @pytest.mark.parametrize("refine, final_y", [(True, 0.4), (False, 0.3)])
 def test_latched_target_follows_a_median_that_settles_again(policy_path, metadata, refine, final_y):
     runner = OnboardRunner(OnnxPolicy(policy_path), Refining(),
-                           RunnerConfig(target=NetTargetConfig(refine_while_latched=refine)))
+                           RunnerConfig(target=NetTargetConfig(refine_while_latched=refine, stable_latch_within_s=None)))
     answers = run_steps(runner, metadata, 400_000)
     latched = [a for a in answers if a.flags & TargetFlags.TARGET_LATCHED]
     np.testing.assert_allclose(latched[0].net_target_b, [0.0, 0.3, 0.6])  # the first settled point, at 230 ms

@@ -1,0 +1,60 @@
+"""NetTargetSelector's latch window: a settled median latches only once the impact is near."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector
+
+NET_B = np.array([0.0, 0.0, 0.5])
+POINT_B = np.array([0.0, 0.3, 0.6])
+IMPACT_US = 705_000  # off the 10 ms update grid: no update sits on a threshold
+BASE_POSE = np.eye(4)
+
+
+def feed(selector: NetTargetSelector, start_us: int, points, step_us: int = 10_000) -> None:
+    """One update per ``step_us`` from ``start_us``, a new detection each, the impact fixed at IMPACT_US."""
+    for index, point in enumerate(points):
+        t_us = start_us + index * step_us
+        selector.observe(t_us, np.asarray(point), (IMPACT_US - t_us) * 1e-6, index + 1, BASE_POSE)
+
+
+@pytest.mark.parametrize("within_s, latch_us", [
+    (None, 230_000),  # the rule before the window: settled for 3 updates after the first at 200 ms
+    (0.4, 310_000),  # settled long before, but latched only at the first update under 0.4 s to the impact
+    (0.2, 410_000),  # a window under the commit time: the 0.3 s commit latches first (0.295 s to go)
+])
+def test_a_settled_median_latches_inside_the_window(within_s, latch_us):
+    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=within_s))
+    feed(selector, 200_000, [POINT_B] * 30)
+    assert selector.latch_t_us == latch_us
+    np.testing.assert_allclose(selector.latched_world, POINT_B)
+
+
+def test_the_window_does_not_latch_a_median_that_still_moves():
+    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.4))
+    moving = [POINT_B + [0.0, 0.1 * index, 0.0] for index in range(12)]  # 0.1 m per update: never settled
+    feed(selector, 200_000, moving)
+    assert not selector.latched  # 0.395 s left at 310 ms, but nothing settled
+
+
+def test_the_window_keeps_the_unsettled_commit():
+    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.4))
+    moving = [POINT_B + [0.0, 0.06 * (index % 2), 0.0] for index in range(30)]  # jitters by 6 cm
+    feed(selector, 200_000, moving)
+    assert selector.latch_t_us == 410_000  # the first update with less than 0.3 s to go
+
+
+@pytest.mark.parametrize("within_s", [0.0, -0.1, float("nan")])
+def test_a_bad_window_is_refused(within_s):
+    with pytest.raises(ValueError, match="stable_latch_within_s"):
+        NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=within_s))
+
+
+@pytest.mark.parametrize("flag, within_s", [([], NetTargetConfig.stable_latch_within_s), (["--stable-latch-within-s", "none"], None),
+                                            (["--stable-latch-within-s", "0.5"], 0.5)])
+def test_the_runner_command_line_selects_the_window(flag, within_s):
+    from legged_catch.onboard.__main__ import parse_args
+
+    assert parse_args(["--policy", "policy.onnx", *flag]).stable_latch_within_s == within_s
