@@ -237,7 +237,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     sweep.add_argument("--commit-s", type=float, nargs="+", default=[NetTargetConfig.commit_time_to_impact_s])
     sweep.add_argument("--stable-within-s", type=_optional_float, nargs="+", default=[NetTargetConfig.stable_latch_within_s],
                        help="a settled median latches only this near the impact ('none': any time)")
-    parser.add_argument("--top", type=int, default=10, help="print the per-bin table of the best N configs (by usable share, then within the net radius, then time left)")
+    parser.add_argument("--top", type=int, default=10, help="print the per-bin table of the best N configs (by usable share, then time left, then within the net radius)")
     parser.add_argument("--json", type=Path, default=None, help="write every config's summary here")
     args = parser.parse_args(argv)
     if len(args.speed_edges) < 2 or np.any(np.diff(args.speed_edges) <= 0):
@@ -275,7 +275,8 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     results = [(config, evaluate(throws, config, edges, args.min_time_left)) for config in tqdm(configs, desc="configs", unit="config")]
     print(f"{len(configs)} configs on {len(throws)} throws in {time.perf_counter() - started:.1f} s")
-    ranked = sorted(results, key=lambda item: (-item[1]["all"]["usable"], -item[1]["all"]["within"], -item[1]["all"]["median_time_left_s"]))
+    # Ties on the usable share go to more time left: the policy's net error shrinks with every extra 0.1 s.
+    ranked = sorted(results, key=lambda item: (-item[1]["all"]["usable"], -item[1]["all"]["median_time_left_s"], -item[1]["all"]["within"]))
     print(f"\n{'usable':>7} {'<0.15 m':>8} {'latched':>8} {'left s':>7}  config (all bins, best first)")
     for config, result in ranked:
         row = result["all"]
