@@ -165,6 +165,25 @@ def first_latch(updates: ThrowUpdates, config: NetTargetConfig) -> LatchOutcome:
     return LatchOutcome(False, np.nan, np.nan, np.nan)
 
 
+def usable_ceiling(updates: ThrowUpdates, min_time_left_s: float, net_radius_m: float = NET_RADIUS) -> bool:
+    """Could any latch rule have been usable: an estimate within the radius with ``min_time_left_s`` to go?"""
+    time_left_s = (updates.truth_impact_t_us - updates.t_us) * 1e-6
+    errors = np.linalg.norm(updates.impact_point_b - updates.truth_point_b, axis=1)  # NaN where none
+    return bool(np.any((time_left_s >= min_time_left_s) & (updates.t_us < updates.crossing_t_us) & (errors < net_radius_m)))
+
+
+def ceiling_by_bin(throws: list[ThrowUpdates], edges: tuple[float, ...], min_time_left_s: float) -> dict[str, float]:
+    """Share of each bin's throws (and of all binned ones) that any latch rule could have made usable."""
+    groups: dict[str, list[bool]] = {label: [] for label in [*speed_bin_labels(edges), "all"]}
+    for updates in throws:
+        index = speed_bin(updates.speed, edges)
+        if index is not None:
+            reachable = usable_ceiling(updates, min_time_left_s)
+            groups[speed_bin_labels(edges)[index]].append(reachable)
+            groups["all"].append(reachable)
+    return {label: float(np.mean(group)) if group else float("nan") for label, group in groups.items()}
+
+
 def _median(values: list[float]) -> float:
     return float(np.median(values)) if values else float("nan")
 
@@ -276,6 +295,9 @@ def main(argv: list[str] | None = None) -> int:
     results = [(config, evaluate(throws, config, edges, args.min_time_left)) for config in tqdm(configs, desc="configs", unit="config")]
     print(f"{len(configs)} configs on {len(throws)} throws in {time.perf_counter() - started:.1f} s")
     # Ties on the usable share go to more time left: the policy's net error shrinks with every extra 0.1 s.
+    ceiling = ceiling_by_bin(throws, edges, args.min_time_left)
+    print(f"usable ceiling (any estimate within {NET_RADIUS} m with >= {args.min_time_left} s left): "
+          + ", ".join(f"{label} {share:.0%}" for label, share in ceiling.items()))
     ranked = sorted(results, key=lambda item: (-item[1]["all"]["usable"], -item[1]["all"]["median_time_left_s"], -item[1]["all"]["within"]))
     print(f"\n{'usable':>7} {'<0.15 m':>8} {'latched':>8} {'left s':>7}  config (all bins, best first)")
     for config, result in ranked:
@@ -286,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         payload = {"data": [str(d) for d in args.data], "rate_hz": args.rate_hz, "min_time_left_s": args.min_time_left,
-                   "speed_edges": edges, "throws": len(throws), "configs": [{"config": asdict(c), **r} for c, r in results]}
+                   "speed_edges": edges, "throws": len(throws), "usable_ceiling": ceiling, "configs": [{"config": asdict(c), **r} for c, r in results]}
         args.json.write_text(json.dumps(payload, indent=1))
         print(f"wrote {args.json}")
     return 0

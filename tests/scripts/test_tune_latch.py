@@ -151,3 +151,11 @@ def test_bad_arguments_are_refused(tune, tmp_path):
         tune.parse_args(["--data", str(tmp_path), "--speed-edges", "8", "5"])
     with pytest.raises(SystemExit, match="no .npz recordings"):
         tune.main(["--data", str(tmp_path)])
+
+
+def test_usable_ceiling_needs_a_good_estimate_early_enough(tune):
+    assert tune.usable_ceiling(throw(tune), 0.25)
+    assert not tune.usable_ceiling(throw(tune, estimate_offset=(0.0, 0.2, 0.0)), 0.25)  # never within 0.15 m
+    assert not tune.usable_ceiling(throw(tune, first_estimate_us=500_000), 0.25)  # first seen 0.205 s before the impact
+    ceiling = tune.ceiling_by_bin([throw(tune, speed=6.0), throw(tune, speed=6.5, first_estimate_us=500_000)], tune.SPEED_EDGES, 0.25)
+    assert ceiling["<8"] == 0.5 and ceiling["all"] == 0.5 and np.isnan(ceiling["<10"])
