@@ -36,6 +36,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="consecutive frontend updates that must each move the impact point by less than "
                              "--stability-tolerance-m before the target latches")
     parser.add_argument("--stability-tolerance-m", type=float, default=NetTargetConfig.stability_tolerance_m)
+    parser.add_argument("--commit-time-to-impact-s", type=float, default=NetTargetConfig.commit_time_to_impact_s,
+                        help="latch the last plausible estimate at the latest when its impact is this near, settled or not")
     parser.add_argument("--stable-latch-within-s", type=_optional_seconds, default=NetTargetConfig.stable_latch_within_s,
                         help="a settled median latches only once the impact is predicted this near ('none': at any "
                              "time, the rule before docs/latch.md)")
@@ -58,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         estimator = ESTIMATORS[args.estimator]()
         config = RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
                                                      stability_tolerance_m=args.stability_tolerance_m,
+                                                     commit_time_to_impact_s=args.commit_time_to_impact_s,
                                                      stable_latch_within_s=args.stable_latch_within_s,
                                                      refine_while_latched=args.refine_while_latched == "on"))
         runner = OnboardRunner(policy, estimator, config)

@@ -52,9 +52,13 @@ def test_a_bad_window_is_refused(within_s):
         NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=within_s))
 
 
-@pytest.mark.parametrize("flag, within_s", [([], NetTargetConfig.stable_latch_within_s), (["--stable-latch-within-s", "none"], None),
-                                            (["--stable-latch-within-s", "0.5"], 0.5)])
-def test_the_runner_command_line_selects_the_window(flag, within_s):
+@pytest.mark.parametrize("flags, within_s, commit_s", [
+    ([], NetTargetConfig.stable_latch_within_s, NetTargetConfig.commit_time_to_impact_s),
+    (["--stable-latch-within-s", "none"], None, 0.3),
+    (["--stable-latch-within-s", "0.5", "--commit-time-to-impact-s", "0.45"], 0.5, 0.45),
+])
+def test_the_runner_command_line_selects_the_latch_timing(flags, within_s, commit_s):
     from legged_catch.onboard.__main__ import parse_args
 
-    assert parse_args(["--policy", "policy.onnx", *flag]).stable_latch_within_s == within_s
+    args = parse_args(["--policy", "policy.onnx", *flags])
+    assert (args.stable_latch_within_s, args.commit_time_to_impact_s) == (within_s, commit_s)
