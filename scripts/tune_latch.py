@@ -11,7 +11,7 @@ catching plane, median latched error, time left to the impact, delay after the b
 view, and "usable" (within the net radius with at least --min-time-left s to move the net).
 Before the latch the robot stands still, so replayed recordings are a valid test bed.
 
-    PYTHONPATH=$PWD python scripts/tune_latch.py --data /work/wt/vision6/outputs/std --cache outputs/latch_cache/std
+    PYTHONPATH=$PWD python scripts/tune_latch.py --data /work/wt/vision6/outputs/std --stable-within-s none 0.4
 """
 
 from __future__ import annotations
@@ -251,11 +251,14 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--min-time-left", type=float, default=0.25, help="s a policy needs to move the net (the 'usable' column)")
     parser.add_argument("--speed-edges", type=float, nargs="+", default=list(SPEED_EDGES), help="speed bin edges, m/s")
     sweep = parser.add_argument_group("grid (every combination; one value each: a single config)")
-    sweep.add_argument("--stable-updates", type=int, nargs="+", default=[NetTargetConfig.latch_after_stable_updates])
-    sweep.add_argument("--tolerance-m", type=float, nargs="+", default=[NetTargetConfig.stability_tolerance_m])
-    sweep.add_argument("--commit-s", type=float, nargs="+", default=[NetTargetConfig.commit_time_to_impact_s])
+    sweep.add_argument("--stable-updates", type=int, nargs="+", default=[NetTargetConfig.latch_after_stable_updates],
+                       help="latch_after_stable_updates: settled updates in a row")
+    sweep.add_argument("--tolerance-m", type=float, nargs="+", default=[NetTargetConfig.stability_tolerance_m],
+                       help="stability_tolerance_m: how far a settled median may move per new detection")
+    sweep.add_argument("--commit-s", type=float, nargs="+", default=[NetTargetConfig.commit_time_to_impact_s],
+                       help="commit_time_to_impact_s: latch unsettled once the impact is this near")
     sweep.add_argument("--stable-within-s", type=_optional_float, nargs="+", default=[NetTargetConfig.stable_latch_within_s],
-                       help="a settled median latches only this near the impact ('none': any time)")
+                       help="stable_latch_within_s: a settled median latches only this near the impact ('none': any time)")
     parser.add_argument("--top", type=int, default=10, help="print the per-bin table of the best N configs (by usable share, then time left, then within the net radius)")
     parser.add_argument("--json", type=Path, default=None, help="write every config's summary here")
     args = parser.parse_args(argv)
