@@ -229,7 +229,13 @@ def config_grid(args: argparse.Namespace) -> list[NetTargetConfig]:
     """Every combination of the swept NetTargetConfig fields (the other fields keep their defaults)."""
     swept = {"latch_after_stable_updates": args.stable_updates, "stability_tolerance_m": args.tolerance_m,
              "commit_time_to_impact_s": args.commit_s, "stable_latch_within_s": args.stable_within_s}
-    return [NetTargetConfig(**dict(zip(swept, values))) for values in itertools.product(*swept.values())]
+    configs = [NetTargetConfig(**dict(zip(swept, values))) for values in itertools.product(*swept.values())]
+    for config in configs:
+        try:
+            NetTargetSelector(np.zeros(3), config)  # its own checks, before any replay
+        except ValueError as err:
+            raise SystemExit(f"bad grid value: {err}") from None
+    return configs
 
 
 def config_label(config: NetTargetConfig) -> str:
@@ -292,8 +298,8 @@ def print_table(label: str, result: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     edges = tuple(args.speed_edges)
-    throws = load_throws(args.data, args.cache, args.rate_hz, args.limit)
     configs = config_grid(args)
+    throws = load_throws(args.data, args.cache, args.rate_hz, args.limit)
     started = time.perf_counter()
     results = [(config, evaluate(throws, config, edges, args.min_time_left)) for config in tqdm(configs, desc="configs", unit="config")]
     print(f"{len(configs)} configs on {len(throws)} throws in {time.perf_counter() - started:.1f} s")

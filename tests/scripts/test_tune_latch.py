@@ -159,3 +159,8 @@ def test_usable_ceiling_needs_a_good_estimate_early_enough(tune):
     assert not tune.usable_ceiling(throw(tune, first_estimate_us=500_000), 0.25)  # first seen 0.205 s before the impact
     ceiling = tune.ceiling_by_bin([throw(tune, speed=6.0), throw(tune, speed=6.5, first_estimate_us=500_000)], tune.SPEED_EDGES, 0.25)
     assert ceiling["<8"] == 0.5 and ceiling["all"] == 0.5 and np.isnan(ceiling["<10"])
+
+
+def test_a_bad_grid_value_is_refused_before_any_replay(tune, tmp_path):
+    with pytest.raises(SystemExit, match="stable_latch_within_s must be positive"):
+        tune.main(["--data", str(tmp_path), "--stable-within-s", "0"])
