@@ -59,6 +59,10 @@ def parse_args() -> argparse.Namespace:
                              "its band within +-0.15 m of the net's height (the paper's sideways working range)")
     parser.add_argument("--refine-while-latched", choices=("on", "off"), default="off",
                         help="the runner's refine_while_latched (a latched target follows a median that settles again)")
+    parser.add_argument("--stable-latch-within-s", default=None,
+                        help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/latch.md)")
+    parser.add_argument("--commit-time-to-impact-s", default=None,
+                        help="the runner's latest latch before the predicted impact, seconds (default: the runner's)")
     parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
                         help="the runner's impact estimator (none: the net target stays nominal)")
     parser.add_argument("--actuator", choices=("pd", "net"), default="net",
@@ -105,6 +109,16 @@ def _exit_on_sigterm(signum, frame) -> None:
     raise SystemExit(f"stopped by signal {signum}")  # unwinds the context managers: the runner stops too
 
 
+def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
+    """The onboard runner's flags this evaluation sets (the rest keep the runner's defaults)."""
+    flags = ["--estimator", args.estimator, "--refine-while-latched", args.refine_while_latched]
+    for flag, value in (("--stable-latch-within-s", args.stable_latch_within_s),
+                        ("--commit-time-to-impact-s", args.commit_time_to_impact_s)):
+        if value is not None:
+            flags += [flag, str(value)]
+    return tuple(flags)
+
+
 def main() -> int:
     args = parse_args()
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
@@ -128,8 +142,7 @@ def main() -> int:
     sim_config = SimulationConfig(camera=camera_config_for(robot), throw=AIM_REGIONS[args.aim])
     bins, started = [], time.perf_counter()
     with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
-            RunnerProcess(policy_path, sim_socket.address, ("--estimator", args.estimator,
-                                                              "--refine-while-latched", args.refine_while_latched)) as runner:
+            RunnerProcess(policy_path, sim_socket.address, runner_args(args)) as runner:
         sim_socket.peer = runner.address
         bridge = LockstepBridge(robot, sim_socket, metadata.control_dt, NetRing(metadata.net_offset_b))
         for b, (label, speed_range, paper) in enumerate(SPEED_BINS):
@@ -150,7 +163,7 @@ def main() -> int:
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
     report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None,
               "estimator": args.estimator, "actuator": args.actuator, "camera_pitch_up_deg": sim_config.camera.pitch_up_deg,
-              "seed": args.seed, "aim": args.aim, "refine_while_latched": args.refine_while_latched,
+              "seed": args.seed, "aim": args.aim, "runner_args": list(runner_args(args)),
               "throws_per_bin": args.throws_per_bin,
               "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
     print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
