@@ -59,6 +59,8 @@ def parse_args() -> argparse.Namespace:
                              "its band within +-0.15 m of the net's height (the paper's sideways working range)")
     parser.add_argument("--refine-while-latched", choices=("on", "off"), default="off",
                         help="the runner's refine_while_latched (a latched target follows a median that settles again)")
+    parser.add_argument("--preview-before-latch", choices=("on", "off"), default="off",
+                        help="the runner's preview: a settled median not yet latched is already the target")
     parser.add_argument("--stable-latch-within-s", default=None,
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/latch.md)")
     parser.add_argument("--commit-time-to-impact-s", default=None,
@@ -111,7 +113,8 @@ def _exit_on_sigterm(signum, frame) -> None:
 
 def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
     """The onboard runner's flags this evaluation sets (the rest keep the runner's defaults)."""
-    flags = ["--estimator", args.estimator, "--refine-while-latched", args.refine_while_latched]
+    flags = ["--estimator", args.estimator, "--refine-while-latched", args.refine_while_latched,
+             "--preview-before-latch", args.preview_before_latch]
     for flag, value in (("--stable-latch-within-s", args.stable_latch_within_s),
                         ("--commit-time-to-impact-s", args.commit_time_to_impact_s)):
         if value is not None:

@@ -44,6 +44,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--refine-while-latched", choices=("on", "off"),
                         default="on" if NetTargetConfig.refine_while_latched else "off",
                         help="let a latched target follow a median that settles again")
+    parser.add_argument("--preview-before-latch", choices=("on", "off"),
+                        default="on" if NetTargetConfig.preview_before_latch else "off",
+                        help="send a settled median that is not latched yet (outside the latch window) as the target")
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")
@@ -62,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
                                                      stability_tolerance_m=args.stability_tolerance_m,
                                                      commit_time_to_impact_s=args.commit_time_to_impact_s,
                                                      stable_latch_within_s=args.stable_latch_within_s,
-                                                     refine_while_latched=args.refine_while_latched == "on"))
+                                                     refine_while_latched=args.refine_while_latched == "on",
+                                                     preview_before_latch=args.preview_before_latch == "on"))
         runner = OnboardRunner(policy, estimator, config)
     except (PolicyMetadataError, EstimatorUnavailable, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

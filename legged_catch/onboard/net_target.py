@@ -43,6 +43,9 @@ class NetTargetConfig:
     # A settled median latches only once the impact is this near (None: at any time, the rule before
     # docs/latch.md); the commit above still latches later. Chosen on recorded throws (docs/latch.md).
     stable_latch_within_s: float | None = 0.4
+    # True: a settled median that is not yet latched (outside the window above) is already the target,
+    # following the median until the latch: a slow policy starts moving earlier.
+    preview_before_latch: bool = False
 
 
 class NetTargetSelector:
@@ -57,6 +60,7 @@ class NetTargetSelector:
         self.latch_t_us: int | None = None
         self.release_t_us: int | None = None
         self.stable_updates = 0
+        self.preview_world: np.ndarray | None = None
         self._previous_point_w: np.ndarray | None = None
         self._previous_detections: int | None = None
         self._candidate: tuple[np.ndarray, int] | None = None  # (impact point in the world, impact time)
@@ -103,7 +107,7 @@ class NetTargetSelector:
             return
         point_world, impact_t_us = self._candidate
         if impact_t_us <= t_us:
-            self._candidate = None  # that ball has passed
+            self._candidate, self.preview_world = None, None  # that ball has passed
         elif self.latched:
             if self.stable_updates >= self.config.latch_after_stable_updates and not np.array_equal(
                     point_world, self.latched_world):
@@ -111,6 +115,8 @@ class NetTargetSelector:
         elif ((self.stable_updates >= self.config.latch_after_stable_updates and self._stable_latch_allowed(impact_t_us - t_us))
               or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
             self._latch(t_us, point_world, impact_t_us)
+        elif self.config.preview_before_latch and self.stable_updates >= self.config.latch_after_stable_updates:
+            self.preview_world = point_world
 
     def _stable_latch_allowed(self, time_left_us: int) -> bool:
         """Early medians that merely look settled are often off; more detections come by waiting."""
@@ -118,7 +124,7 @@ class NetTargetSelector:
         return within is None or time_left_us < within * 1e6
 
     def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
-        self.latched_world, self.latch_t_us = point_world, t_us
+        self.latched_world, self.latch_t_us, self.preview_world = point_world, t_us, None
         self.release_t_us = self._release_time(impact_t_us)
         self.latch_count += 1
 
@@ -135,9 +141,10 @@ class NetTargetSelector:
 
     def target_b(self, t_us: int, transform_world_base: np.ndarray) -> np.ndarray:
         self._release_if_due(t_us)
-        if self.latched_world is None:
+        point_world = self.latched_world if self.latched_world is not None else self.preview_world
+        if point_world is None:
             return self.net_offset_b.copy()
-        return to_frame(transform_world_base, self.latched_world)
+        return to_frame(transform_world_base, point_world)
 
     def _release_if_due(self, t_us: int) -> None:
         if self.release_t_us is not None and t_us >= self.release_t_us:
@@ -147,4 +154,4 @@ class NetTargetSelector:
 
     def _forget_estimates(self) -> None:
         self.stable_updates, self._previous_point_w, self._previous_detections = 0, None, None
-        self._candidate = None
+        self._candidate, self.preview_world = None, None

@@ -62,3 +62,35 @@ def test_the_runner_command_line_selects_the_latch_timing(flags, within_s, commi
 
     args = parse_args(["--policy", "policy.onnx", *flags])
     assert (args.stable_latch_within_s, args.commit_time_to_impact_s) == (within_s, commit_s)
+
+
+def test_preview_sends_the_settled_median_before_the_latch_and_hands_over_to_it():
+    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.4, preview_before_latch=True))
+    feed(selector, 200_000, [POINT_B] * 3)
+    np.testing.assert_allclose(selector.target_b(220_000, BASE_POSE), NET_B)  # not settled yet: nominal
+    later = POINT_B + [0.0, 0.02, 0.0]  # the median creeps within the tolerance: still settled
+    for index in range(3, 10):
+        t_us = 200_000 + index * 10_000
+        selector.observe(t_us, later, (IMPACT_US - t_us) * 1e-6, index + 1, BASE_POSE)
+    assert not selector.latched  # 0.415 s left at 290 ms: outside the window
+    np.testing.assert_allclose(selector.target_b(290_000, BASE_POSE), later)
+    feed(selector, 300_000, [later] * 2)  # indices restart: each count differs from the last -> new detections
+    assert selector.latched and selector.preview_world is None
+    np.testing.assert_allclose(selector.target_b(310_000, BASE_POSE), later)
+
+
+def test_without_preview_the_target_stays_nominal_until_the_latch():
+    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.4))
+    feed(selector, 200_000, [POINT_B] * 8)  # settled, 0.435 s left at the last: outside the window
+    assert not selector.latched
+    np.testing.assert_allclose(selector.target_b(270_000, BASE_POSE), NET_B)
+
+
+def test_a_preview_is_dropped_once_its_ball_has_passed():
+    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.01, commit_time_to_impact_s=0.001,
+                                                        preview_before_latch=True))
+    feed(selector, 200_000, [POINT_B] * 5)
+    assert selector.preview_world is not None
+    selector.observe(IMPACT_US + 10_000, None, None, None, BASE_POSE)
+    assert selector.preview_world is None
+    np.testing.assert_allclose(selector.target_b(IMPACT_US + 10_000, BASE_POSE), NET_B)

@@ -27,3 +27,20 @@ def test_missing_policy_is_a_one_line_error(tmp_path):
     assert result.returncode != 0
     assert result.stderr.strip() == f"error: policy file not found: {tmp_path / 'missing.onnx'}"
 
+
+
+def test_latch_flags_reach_the_runner_command_line(monkeypatch):
+    """What evaluate_catch sets is what the runner parses (the rest keep the runner's defaults)."""
+    from legged_catch.onboard.__main__ import parse_args as runner_parse_args
+    from tests.scripts.conftest import load_script
+
+    evaluate = load_script("evaluate_catch")
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--preview-before-latch", "on",
+                                      "--stable-latch-within-s", "none", "--commit-time-to-impact-s", "0.45"])
+    flags = evaluate.runner_args(evaluate.parse_args())
+    runner = runner_parse_args(["--policy", "policy.onnx", *flags])
+    assert runner.preview_before_latch == "on" and runner.refine_while_latched == "off"
+    assert runner.stable_latch_within_s is None and runner.commit_time_to_impact_s == 0.45
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py"])
+    defaults = runner_parse_args(["--policy", "policy.onnx", *evaluate.runner_args(evaluate.parse_args())])
+    assert defaults.stable_latch_within_s == 0.4 and defaults.preview_before_latch == "off"
