@@ -41,10 +41,12 @@ class FixedTarget:
 
 
 class ConstantEstimator:
-    """Reports the same impact point from ``from_us`` on: the runner latches it a few updates later."""
+    """Reports the same impact point, due ``impact_after_s`` after ``from_us``, from ``from_us`` on:
+    the runner latches it once the impact is inside its latch window."""
 
-    def __init__(self, point_b, from_us: int):
+    def __init__(self, point_b, from_us: int, impact_after_s: float = 0.6):
         self.point_b, self.from_us = np.asarray(point_b, float), from_us
+        self.impact_us = from_us + int(impact_after_s * 1e6)
 
     def push_events(self, *args): pass
     def push_imu(self, *args): pass
@@ -52,18 +54,27 @@ class ConstantEstimator:
     def reset(self): pass
 
     def update(self, t_us):
-        return FixedTarget(self.point_b) if t_us >= self.from_us else FixedTarget(None, None)
+        if t_us < self.from_us:
+            return FixedTarget(None, None)
+        return FixedTarget(self.point_b, (self.impact_us - t_us) * 1e-6)
 
 
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_reach_policy_moves_the_net_toward_a_latched_target(tmp_path, mjcf_model, side):
+    """The stand-in sways about the target (a linear law on a PD-driven body): judged on its mean."""
     metadata = PolicyMetadata()
     policy = write_reach_policy(tmp_path / "reach.onnx", mjcf_model, metadata)
     with closed_loop(policy, ConstantEstimator([0.0, side * 0.08, 0.45], from_us=500_000)) as (runner, robot, bridge):
         bridge.run(0.5)  # settle: no target yet, the reach policy stands
         net_site = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_SITE, "net_center")
         start = robot.data.site_xpos[net_site].copy()
-        log = bridge.run(1.0)
-        moved = robot.data.site_xpos[net_site] - start
-    assert runner.target.latched and log.missed_answers == 0 and not log.fell
-    assert 0.04 < side * moved[1] < 0.15 and moved[2] < 0.0  # toward the target (sideways, down), not far past it
+        bridge.run(0.25)  # the impact is 0.6 s away: the runner latches 0.4 s before it
+        assert runner.target.latched
+        moved, missed, fell = [], 0, False
+        for _ in range(10):
+            log = bridge.run(0.1)
+            missed, fell = missed + log.missed_answers, fell or log.fell
+            moved.append(robot.data.site_xpos[net_site] - start)
+    mean = np.mean(moved, axis=0)
+    assert missed == 0 and not fell
+    assert 0.04 < side * mean[1] < 0.12 and mean[2] < 0.0  # toward the target (sideways, down), about on it
