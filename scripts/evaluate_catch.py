@@ -61,7 +61,6 @@ def parse_args() -> argparse.Namespace:
                         help="the runner's refine_while_latched (a latched target follows a median that settles again)")
     parser.add_argument("--preview-before-latch", choices=("on", "off"), default="off",
                         help="the runner's preview: a settled median not yet latched is already the target")
-    parser.add_argument("--lead-gain", default=None, help="the runner's lead gain (default: the runner's, 1: no lead)")
     parser.add_argument("--stable-latch-within-s", default=None,
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/latch.md)")
     parser.add_argument("--commit-time-to-impact-s", default=None,
@@ -117,8 +116,7 @@ def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
     flags = ["--estimator", args.estimator, "--refine-while-latched", args.refine_while_latched,
              "--preview-before-latch", args.preview_before_latch]
     for flag, value in (("--stable-latch-within-s", args.stable_latch_within_s),
-                        ("--commit-time-to-impact-s", args.commit_time_to_impact_s),
-                        ("--lead-gain", args.lead_gain)):
+                        ("--commit-time-to-impact-s", args.commit_time_to_impact_s)):
         if value is not None:
             flags += [flag, str(value)]
     return tuple(flags)

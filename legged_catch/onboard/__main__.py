@@ -47,10 +47,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--preview-before-latch", choices=("on", "off"),
                         default="on" if NetTargetConfig.preview_before_latch else "off",
                         help="send a settled median that is not latched yet (outside the latch window) as the target")
-    parser.add_argument("--lead-gain", type=float, default=NetTargetConfig.lead_gain,
-                        help="send the latched offset from the net times this until --lead-until-s before the impact")
-    parser.add_argument("--lead-until-s", type=float, default=NetTargetConfig.lead_until_s,
-                        help="when the lead ends and the latched point itself is the target")
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")
@@ -70,8 +66,7 @@ def main(argv: list[str] | None = None) -> int:
                                                      commit_time_to_impact_s=args.commit_time_to_impact_s,
                                                      stable_latch_within_s=args.stable_latch_within_s,
                                                      refine_while_latched=args.refine_while_latched == "on",
-                                                     preview_before_latch=args.preview_before_latch == "on",
-                                                     lead_gain=args.lead_gain, lead_until_s=args.lead_until_s))
+                                                     preview_before_latch=args.preview_before_latch == "on"))
         runner = OnboardRunner(policy, estimator, config)
     except (PolicyMetadataError, EstimatorUnavailable, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

@@ -46,18 +46,12 @@ class NetTargetConfig:
     # True: a settled median that is not yet latched (outside the window above) is already the target,
     # following the median until the latch: a slow policy starts moving earlier.
     preview_before_latch: bool = False
-    # Lead: until ``lead_until_s`` before the impact the policy is sent the latched offset from the
-    # net (where it was at the latch) times ``lead_gain``: a slow policy's reach starts faster. 1: off.
-    lead_gain: float = 1.0
-    lead_until_s: float = 0.15
 
 
 class NetTargetSelector:
     def __init__(self, net_offset_b: np.ndarray, config: NetTargetConfig = NetTargetConfig()):
         if config.latch_after_stable_updates < 1 or not config.stability_tolerance_m > 0:
             raise ValueError(f"latch_after_stable_updates must be >= 1 and stability_tolerance_m > 0, got {config}")
-        if not (config.lead_gain >= 1.0 and config.lead_until_s >= 0.0):
-            raise ValueError(f"lead_gain must be >= 1 and lead_until_s >= 0, got {config.lead_gain}, {config.lead_until_s}")
         if config.stable_latch_within_s is not None and not config.stable_latch_within_s > 0:
             raise ValueError(f"stable_latch_within_s must be positive or None, got {config.stable_latch_within_s}")
         self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
@@ -67,7 +61,6 @@ class NetTargetSelector:
         self.release_t_us: int | None = None
         self.stable_updates = 0
         self.preview_world: np.ndarray | None = None
-        self._lead_world: tuple[np.ndarray, int] | None = None  # (lead point, until when)
         self._previous_point_w: np.ndarray | None = None
         self._previous_detections: int | None = None
         self._candidate: tuple[np.ndarray, int] | None = None  # (impact point in the world, impact time)
@@ -121,7 +114,7 @@ class NetTargetSelector:
                 self._refine(point_world, impact_t_us)
         elif ((self.stable_updates >= self.config.latch_after_stable_updates and self._stable_latch_allowed(impact_t_us - t_us))
               or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
-            self._latch(t_us, point_world, impact_t_us, transform_world_base)
+            self._latch(t_us, point_world, impact_t_us)
         elif self.config.preview_before_latch and self.stable_updates >= self.config.latch_after_stable_updates:
             self.preview_world = point_world
 
@@ -130,18 +123,13 @@ class NetTargetSelector:
         within = self.config.stable_latch_within_s
         return within is None or time_left_us < within * 1e6
 
-    def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int, transform_world_base: np.ndarray) -> None:
+    def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
         self.latched_world, self.latch_t_us, self.preview_world = point_world, t_us, None
         self.release_t_us = self._release_time(impact_t_us)
         self.latch_count += 1
-        if self.config.lead_gain > 1.0:
-            net_world = to_world(transform_world_base, self.net_offset_b)
-            offset = (point_world - net_world) * self.config.lead_gain
-            offset *= min(1.0, self.config.max_target_offset_m / max(float(np.linalg.norm(offset)), 1e-9))
-            self._lead_world = (net_world + offset, impact_t_us - int(self.config.lead_until_s * 1e6))
 
     def _refine(self, point_world: np.ndarray, impact_t_us: int) -> None:
-        self.latched_world, self._lead_world = point_world, None
+        self.latched_world = point_world
         self.release_t_us = self._release_time(impact_t_us)
         self.refine_count += 1
 
@@ -154,15 +142,13 @@ class NetTargetSelector:
     def target_b(self, t_us: int, transform_world_base: np.ndarray) -> np.ndarray:
         self._release_if_due(t_us)
         point_world = self.latched_world if self.latched_world is not None else self.preview_world
-        if self.latched_world is not None and self._lead_world is not None and t_us < self._lead_world[1]:
-            point_world = self._lead_world[0]
         if point_world is None:
             return self.net_offset_b.copy()
         return to_frame(transform_world_base, point_world)
 
     def _release_if_due(self, t_us: int) -> None:
         if self.release_t_us is not None and t_us >= self.release_t_us:
-            self.latched_world, self.release_t_us, self._lead_world = None, None, None
+            self.latched_world, self.release_t_us = None, None
             self._forget_estimates()
             self.release_count += 1
 

@@ -94,24 +94,3 @@ def test_a_preview_is_dropped_once_its_ball_has_passed():
     selector.observe(IMPACT_US + 10_000, None, None, None, BASE_POSE)
     assert selector.preview_world is None
     np.testing.assert_allclose(selector.target_b(IMPACT_US + 10_000, BASE_POSE), NET_B)
-
-
-def test_lead_sends_the_scaled_offset_until_shortly_before_the_impact():
-    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.4, lead_gain=1.5, lead_until_s=0.15))
-    feed(selector, 200_000, [POINT_B] * 12)  # latches at 310 ms (0.395 s to the impact at 705 ms)
-    assert selector.latch_t_us == 310_000
-    np.testing.assert_allclose(selector.target_b(400_000, BASE_POSE), NET_B + 1.5 * (POINT_B - NET_B))
-    np.testing.assert_allclose(selector.target_b(560_000, BASE_POSE), POINT_B)  # 0.145 s to go: the point itself
-
-
-def test_lead_is_capped_at_the_largest_plausible_offset():
-    far = NET_B + np.array([0.0, 0.9, 0.0])
-    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.4, lead_gain=2.0))
-    feed(selector, 200_000, [far] * 12)
-    np.testing.assert_allclose(selector.target_b(400_000, BASE_POSE), NET_B + [0.0, 1.0, 0.0])
-
-
-@pytest.mark.parametrize("gain, until", [(0.5, 0.15), (1.5, -0.1), (float("nan"), 0.1)])
-def test_a_bad_lead_is_refused(gain, until):
-    with pytest.raises(ValueError, match="lead_gain"):
-        NetTargetSelector(NET_B, NetTargetConfig(lead_gain=gain, lead_until_s=until))
