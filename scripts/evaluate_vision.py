@@ -24,8 +24,8 @@ from tqdm import tqdm
 from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.replay import ReplayResult, replay
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
-from legged_catch.perception import CameraModel, Frontend, FrontendConfig
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
+from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.trajectory import RansacConfig
 
@@ -65,15 +65,6 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
     parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
     return parser.parse_args()
-
-
-def frontend_for(recording: Recording, refit: str = "euclidean", size_estimator: str = DepthConfig.size_estimator,
-                 sigma_z2: float = RansacConfig.sigma_z2, ballistic: BallisticFitConfig = BallisticFitConfig(), centre: str = DepthConfig.centre) -> Frontend:
-    """A fresh frontend with the recording's camera and ball."""
-    width, height = (int(v) for v in recording.camera_size)
-    camera = CameraModel(width, height, *(float(v) for v in recording.camera_intrinsics), dist=tuple(float(v) for v in recording.camera_distortion))
-    return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter),
-                                   depth=DepthConfig(size_estimator=size_estimator, centre=centre), ransac=RansacConfig(refit_metric=refit, sigma_z2=sigma_z2), ballistic=ballistic))
 
 
 def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float, save: Path | None):

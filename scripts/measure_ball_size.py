@@ -14,18 +14,15 @@ Example: PYTHONPATH=$PWD python scripts/measure_ball_size.py --data outputs/thro
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_vision import frontend_for  # noqa: E402
-
-from legged_catch.eventsim.recording import Recording  # noqa: E402
-from legged_catch.eventsim.replay import replay  # noqa: E402
-from legged_catch.perception.depth import DepthConfig, ball_in_camera  # noqa: E402
+from legged_catch.eventsim.recording import Recording
+from legged_catch.eventsim.replay import replay
+from legged_catch.perception.depth import DepthConfig, ball_in_camera
+from legged_catch.perception.recorded import frontend_for
 
 ESTIMATORS = ("long_side", "short_side", "across_motion")
 

@@ -31,10 +31,9 @@ from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.replay import NET_RADIUS, replay
 from legged_catch.onboard.frames import to_frame
 from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector
+from legged_catch.perception.recorded import frontend_for
 from legged_catch.simrobot.catch_trial import first_ball_view_us
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_vision import frontend_for  # noqa: E402
 
 SPEED_EDGES = (5.0, 8.0, 10.0, 12.0, 15.0)  # scripts/evaluate_catch.py's bins (paper Table I)
 CACHE_VERSION = 1
