@@ -18,7 +18,8 @@ or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can
 With ``refine_while_latched`` a median that has settled again on a newer estimate moves the latched
 point. Off by default: in the closed loop (scripts/evaluate_catch.py --aim lateral, seed 0, shipped
 policy) it caught fewer throws, 6 and 9 of the first 28 against 16 and 12 with the point held
-(docs/onboard.md).
+(docs/onboard.md). With ``preview_before_latch`` a settled median still outside the window is the
+target already; off by default, it caught no more (docs/latch.md).
 """
 
 from __future__ import annotations
