@@ -57,10 +57,12 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--aim", choices=tuple(AIM_REGIONS), default="disk",
                         help="aim points: the whole 0.6 m disk around the net (the issue's definition), or "
                              "its band within +-0.15 m of the net's height (the paper's sideways working range)")
-    parser.add_argument("--refine-while-latched", choices=("on", "off"), default="off",
-                        help="the runner's refine_while_latched (a latched target follows a median that settles again)")
-    parser.add_argument("--preview-before-latch", choices=("on", "off"), default="off",
-                        help="the runner's preview: a settled median not yet latched is already the target")
+    parser.add_argument("--refine-while-latched", choices=("on", "off"), default=None,
+                        help="the runner's refine_while_latched (a latched target follows a median that settles "
+                             "again; default: the runner's)")
+    parser.add_argument("--preview-before-latch", choices=("on", "off"), default=None,
+                        help="the runner's preview: a settled median not yet latched is already the target "
+                             "(default: the runner's)")
     parser.add_argument("--stable-latch-within-s", default=None,
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/latch.md)")
     parser.add_argument("--commit-time-to-impact-s", default=None,
@@ -113,9 +115,10 @@ def _exit_on_sigterm(signum, frame) -> None:
 
 def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
     """The onboard runner's flags this evaluation sets (the rest keep the runner's defaults)."""
-    flags = ["--estimator", args.estimator, "--refine-while-latched", args.refine_while_latched,
-             "--preview-before-latch", args.preview_before_latch]
-    for flag, value in (("--stable-latch-within-s", args.stable_latch_within_s),
+    flags = ["--estimator", args.estimator]
+    for flag, value in (("--refine-while-latched", args.refine_while_latched),
+                        ("--preview-before-latch", args.preview_before_latch),
+                        ("--stable-latch-within-s", args.stable_latch_within_s),
                         ("--commit-time-to-impact-s", args.commit_time_to_impact_s)):
         if value is not None:
             flags += [flag, str(value)]
@@ -143,9 +146,9 @@ def main() -> int:
     if args.camera_pitch_up_deg is not None:
         pitch_camera(robot, args.camera_pitch_up_deg)
     sim_config = SimulationConfig(camera=camera_config_for(robot), throw=AIM_REGIONS[args.aim])
-    bins, started = [], time.perf_counter()
+    bins, started, runner_flags = [], time.perf_counter(), runner_args(args)
     with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
-            RunnerProcess(policy_path, sim_socket.address, runner_args(args)) as runner:
+            RunnerProcess(policy_path, sim_socket.address, runner_flags) as runner:
         sim_socket.peer = runner.address
         bridge = LockstepBridge(robot, sim_socket, metadata.control_dt, NetRing(metadata.net_offset_b))
         for b, (label, speed_range, paper) in enumerate(SPEED_BINS):
@@ -166,7 +169,7 @@ def main() -> int:
             bins.append({"bin": label, "speed_range": list(speed_range), **summarise(results, paper)})
     report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None,
               "estimator": args.estimator, "actuator": args.actuator, "camera_pitch_up_deg": sim_config.camera.pitch_up_deg,
-              "seed": args.seed, "aim": args.aim, "runner_args": list(runner_args(args)),
+              "seed": args.seed, "aim": args.aim, "runner_args": list(runner_flags),
               "throws_per_bin": args.throws_per_bin,
               "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
     print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
