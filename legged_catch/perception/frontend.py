@@ -128,9 +128,10 @@ class Frontend:
         if self._throw.record(t_end, point_world, T_world_camera):
             self._median.reset()
             self._trajectory = None
+        detections = self._throw.arrays()  # stacked once per update: the refit and the estimate read it
         if point_world is not None and self._throw.ready:
-            self._refit(T_world_base)
-        return self._estimate(t_end, T_world_base)
+            self._refit(detections, T_world_base)
+        return self._estimate(t_end, T_world_base, detections)
 
     def _detect(self, events, t_start: int, t_end: int) -> np.ndarray | None:
         """Ball centre in the camera frame at ``t_end``, or None."""
@@ -149,9 +150,8 @@ class Frontend:
             return None
         return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, config.depth)
 
-    def _refit(self, T_world_base: np.ndarray) -> None:
+    def _refit(self, detections: Detections, T_world_base: np.ndarray) -> None:
         """Fit the throw's detections; publish the fit and its impact only when plausible."""
-        detections = self._throw.arrays()
         t = detections.t_us
         trajectory, inliers = fit_trajectory(t, detections.points, detections.rotations, self.config.ransac, self._rng, self.config.gravity_world)
         if trajectory is None:
@@ -175,7 +175,7 @@ class Frontend:
         )
         return trajectory if fitted is None else Trajectory(fitted[0], fitted[1], trajectory.t0_us)
 
-    def _estimate(self, t_end: int, T_world_base: np.ndarray) -> Estimate:
+    def _estimate(self, t_end: int, T_world_base: np.ndarray, detections: Detections) -> Estimate:
         time_to_impact = None
         if self._trajectory is not None:
             hit = impact_point(self._trajectory, T_world_base, self.config.gravity_world)
@@ -185,5 +185,5 @@ class Frontend:
             impact_point_base=self._median.value(),
             time_to_impact_s=time_to_impact,
             trajectory=self._trajectory,
-            detections=self._throw.arrays().points,
+            detections=detections.points,
         )
