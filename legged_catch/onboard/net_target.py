@@ -107,16 +107,16 @@ class NetTargetSelector:
         if self._candidate is None:
             return
         point_world, impact_t_us = self._candidate
+        settled = self.stable_updates >= self.config.latch_after_stable_updates
         if impact_t_us <= t_us:
             self._candidate, self.preview_world = None, None  # that ball has passed
         elif self.latched:
-            if self.stable_updates >= self.config.latch_after_stable_updates and not np.array_equal(
-                    point_world, self.latched_world):
+            if settled and not np.array_equal(point_world, self.latched_world):
                 self._refine(point_world, impact_t_us)
-        elif ((self.stable_updates >= self.config.latch_after_stable_updates and self._stable_latch_allowed(impact_t_us - t_us))
+        elif ((settled and self._stable_latch_allowed(impact_t_us - t_us))
               or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):
             self._latch(t_us, point_world, impact_t_us)
-        elif self.config.preview_before_latch and self.stable_updates >= self.config.latch_after_stable_updates:
+        elif self.config.preview_before_latch and settled:
             self.preview_world = point_world
 
     def _stable_latch_allowed(self, time_left_us: int) -> bool:
