@@ -98,9 +98,9 @@ class NetTargetSelector:
             if num_detections is None or num_detections != self._previous_detections:
                 # Only a new detection can show that the median has settled.
                 self._previous_detections = num_detections
-                settled = (self._previous_point_w is not None
-                           and np.linalg.norm(point_w - self._previous_point_w) < self.config.stability_tolerance_m)
-                self.stable_updates = self.stable_updates + 1 if settled else 0
+                moved_little = (self._previous_point_w is not None
+                                and np.linalg.norm(point_w - self._previous_point_w) < self.config.stability_tolerance_m)
+                self.stable_updates = self.stable_updates + 1 if moved_little else 0
                 self._previous_point_w = point_w
         else:
             self.stable_updates, self._previous_point_w, self._previous_detections = 0, None, None
