@@ -28,14 +28,13 @@ from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadata
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.simrobot.bridge import LockstepBridge
-from legged_catch.simrobot.catch_trial import TrialConfig, camera_config_for, pitch_camera, run_trial
+from legged_catch.simrobot.catch_trial import SPEED_BINS, TrialConfig, camera_config_for, pitch_camera, run_trial
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.reach_policy import write_reach_policy
 from legged_catch.simrobot.robot import MujocoRobot
 from legged_catch.simrobot.runner_process import RunnerProcess
 
 # Paper Table I: catch success by throw speed (22 throws in all, within 0.6 m of the net).
-SPEED_BINS = (("<8", (5.0, 8.0), 0.81), ("<10", (8.0, 10.0), 0.88), ("<12", (10.0, 12.0), 0.92), ("<15", (12.0, 15.0), 0.83))
 TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch/policy.onnx"
 MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
 NET_RADIUS = NetRing().radius

@@ -32,10 +32,10 @@ from legged_catch.eventsim.replay import NET_RADIUS, replay
 from legged_catch.onboard.frames import to_frame
 from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector
 from legged_catch.perception.recorded import frontend_for
-from legged_catch.simrobot.catch_trial import first_ball_view_us
+from legged_catch.simrobot.catch_trial import SPEED_BINS, first_ball_view_us
 
 
-SPEED_EDGES = (5.0, 8.0, 10.0, 12.0, 15.0)  # scripts/evaluate_catch.py's bins (paper Table I)
+SPEED_EDGES = (SPEED_BINS[0][1][0], *(upper for _, (_, upper), _ in SPEED_BINS))  # the catch evaluation's bins
 CACHE_VERSION = 1
 
 
@@ -173,13 +173,8 @@ def usable_ceiling(updates: ThrowUpdates, min_time_left_s: float, net_radius_m: 
 
 def ceiling_by_bin(throws: list[ThrowUpdates], edges: tuple[float, ...], min_time_left_s: float) -> dict[str, float]:
     """Share of each bin's throws (and of all binned ones) that any latch rule could have made usable."""
-    groups: dict[str, list[bool]] = {label: [] for label in [*speed_bin_labels(edges), "all"]}
-    for updates in throws:
-        index = speed_bin(updates.speed, edges)
-        if index is not None:
-            reachable = usable_ceiling(updates, min_time_left_s)
-            groups[speed_bin_labels(edges)[index]].append(reachable)
-            groups["all"].append(reachable)
+    reachable = [[usable_ceiling(updates, min_time_left_s) for updates in group] for group in by_speed_bin(throws, edges)]
+    groups = {**dict(zip(speed_bin_labels(edges), reachable)), "all": [r for group in reachable for r in group]}
     return {label: float(np.mean(group)) if group else float("nan") for label, group in groups.items()}
 
 
@@ -213,13 +208,19 @@ def speed_bin(speed: float, edges: tuple[float, ...]) -> int | None:
     return index if 0 <= index < len(edges) - 1 else None
 
 
-def evaluate(throws: list[ThrowUpdates], config: NetTargetConfig, edges: tuple[float, ...], min_time_left_s: float) -> dict:
-    """Summary per speed bin and over all binned throws for one config."""
-    groups: list[list[LatchOutcome]] = [[] for _ in edges[1:]]
+def by_speed_bin(throws: list[ThrowUpdates], edges: tuple[float, ...]) -> list[list[ThrowUpdates]]:
+    """The throws of each speed bin, in order (throws outside all bins are left out)."""
+    groups: list[list[ThrowUpdates]] = [[] for _ in edges[1:]]
     for updates in throws:
         index = speed_bin(updates.speed, edges)
         if index is not None:
-            groups[index].append(first_latch(updates, config))
+            groups[index].append(updates)
+    return groups
+
+
+def evaluate(throws: list[ThrowUpdates], config: NetTargetConfig, edges: tuple[float, ...], min_time_left_s: float) -> dict:
+    """Summary per speed bin and over all binned throws for one config."""
+    groups = [[first_latch(updates, config) for updates in group] for group in by_speed_bin(throws, edges)]
     bins = {label: summarise(group, min_time_left_s) for label, group in zip(speed_bin_labels(edges), groups)}
     return {"bins": bins, "all": summarise([o for group in groups for o in group], min_time_left_s)}
 

@@ -21,6 +21,9 @@ from legged_catch.onboard.messages import TargetFlags
 from legged_catch.simrobot.bridge import EpisodeLog, LockstepBridge
 from legged_catch.simrobot.robot import MujocoRobot
 
+# Paper Table I: the catch evaluation's speed bins (label, release speed range in m/s, published catch rate).
+SPEED_BINS = (("<8", (5.0, 8.0), 0.81), ("<10", (8.0, 10.0), 0.88), ("<12", (10.0, 12.0), 0.92), ("<15", (12.0, 15.0), 0.83))
+
 
 @dataclass(frozen=True)
 class TrialConfig:
