@@ -30,7 +30,7 @@ from tqdm import tqdm
 from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.replay import NET_RADIUS, replay
 from legged_catch.onboard.frames import to_frame
-from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector
+from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector, parse_optional_seconds
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.simrobot.catch_trial import SPEED_BINS, first_ball_view_us
 
@@ -244,10 +244,6 @@ def config_label(config: NetTargetConfig) -> str:
     return ", ".join(f"{name}={value}" for name, value in changed.items()) or "defaults"
 
 
-def _optional_float(text: str) -> float | None:
-    return None if text.lower() == "none" else float(text)
-
-
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--data", type=Path, nargs="+", required=True, help="folders of recorded throws (*.npz)")
@@ -263,7 +259,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                        help="stability_tolerance_m: how far a settled median may move per new detection")
     sweep.add_argument("--commit-s", type=float, nargs="+", default=[NetTargetConfig.commit_time_to_impact_s],
                        help="commit_time_to_impact_s: latch unsettled once the impact is this near")
-    sweep.add_argument("--stable-within-s", type=_optional_float, nargs="+", default=[NetTargetConfig.stable_latch_within_s],
+    sweep.add_argument("--stable-within-s", type=parse_optional_seconds, nargs="+", default=[NetTargetConfig.stable_latch_within_s],
                        help="stable_latch_within_s: a settled median latches only this near the impact ('none': any time)")
     parser.add_argument("--top", type=int, default=10, help="print the per-bin table of the best N configs (by usable share, then time left, then within the net radius)")
     parser.add_argument("--json", type=Path, default=None, help="write every config's summary here")

@@ -10,16 +10,12 @@ import sys
 from pathlib import Path
 
 from legged_catch.onboard.estimators import ESTIMATORS, EstimatorUnavailable
-from legged_catch.onboard.net_target import NetTargetConfig
+from legged_catch.onboard.net_target import NetTargetConfig, parse_optional_seconds
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadataError
 from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 from legged_catch.onboard.service import serve
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
-
-
-def _optional_seconds(text: str) -> float | None:
-    return None if text.lower() == "none" else float(text)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -38,7 +34,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--stability-tolerance-m", type=float, default=NetTargetConfig.stability_tolerance_m)
     parser.add_argument("--commit-time-to-impact-s", type=float, default=NetTargetConfig.commit_time_to_impact_s,
                         help="latch the last plausible estimate at the latest when its impact is this near, settled or not")
-    parser.add_argument("--stable-latch-within-s", type=_optional_seconds, default=NetTargetConfig.stable_latch_within_s,
+    parser.add_argument("--stable-latch-within-s", type=parse_optional_seconds, default=NetTargetConfig.stable_latch_within_s,
                         help="a settled median latches only once the impact is predicted this near ('none': at any "
                              "time, the rule before docs/latch.md)")
     parser.add_argument("--refine-while-latched", choices=("on", "off"),

@@ -49,6 +49,11 @@ class NetTargetConfig:
     preview_before_latch: bool = False
 
 
+def parse_optional_seconds(text: str) -> float | None:
+    """A command-line value for ``stable_latch_within_s``: seconds, or 'none' for no window."""
+    return None if text.lower() == "none" else float(text)
+
+
 class NetTargetSelector:
     def __init__(self, net_offset_b: np.ndarray, config: NetTargetConfig = NetTargetConfig()):
         if config.latch_after_stable_updates < 1 or not config.stability_tolerance_m > 0:

@@ -176,6 +176,8 @@ class Frontend:
         return trajectory if fitted is None else Trajectory(fitted[0], fitted[1], trajectory.t0_us)
 
     def _estimate(self, t_end: int, T_world_base: np.ndarray, detections: Detections) -> Estimate:
+        # The impact time is taken again every update, not kept from the refit: the base moves
+        # between detections, and the impact is where the ball meets the net plane of this pose.
         time_to_impact = None
         if self._trajectory is not None:
             hit = impact_point(self._trajectory, T_world_base, self.config.gravity_world)
