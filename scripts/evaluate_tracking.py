@@ -8,7 +8,8 @@ Every env runs one full episode (20 s) with observation noise, friction and mass
 (pushes off unless --pushes). After each target change (and at the start) the net-to-target
 distance is sampled --delay seconds later (and 0.25 / 0.5 s later: how fast the net gets there, which
 catching needs). Fall rate = share of episodes ended by base or thigh
-contact before the time-out. Prints a table and optionally writes --json.
+contact before the time-out; each fall's time and the bodies that touched down are listed too (the JSON's
+falls_by_body, fall_times_s). Prints a table and optionally writes --json.
 """
 
 from __future__ import annotations
@@ -55,6 +56,8 @@ def main(argv=None) -> int:
           + "".join(f"  {'at ' + d + ' s [m]':>14}" for d in reach))
     print(f"{result['num_samples']:>8} {result['mean_distance_m']:>14.4f} {result['p95_distance_m']:>13.4f} "
           f"{result['fall_rate']:>10.3f}" + "".join(f"  {v:>14.4f}" for v in reach.values()))
+    falls = ", ".join(f"{body} {count}" for body, count in result["falls_by_body"].items() if count) or "none"
+    print(f"falls by body that touched the ground: {falls}")
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
     return 0

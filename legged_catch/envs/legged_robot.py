@@ -106,6 +106,7 @@ class LeggedRobot(VecEnv):
         self.env_origins = z(n, 3)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.reset_buf = torch.ones(n, dtype=torch.bool, device=dev)
+        self.termination_contacts = torch.zeros(n, len(self.cfg.asset.termination_bodies), dtype=torch.bool, device=dev)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=dev)
         self.common_step_counter = 0
         self.gravity_vec = torch.tensor([0.0, 0.0, -1.0], device=dev).repeat(n, 1)
@@ -178,7 +179,9 @@ class LeggedRobot(VecEnv):
         return rew
 
     def _check_termination(self) -> None:
-        self.reset_buf = self.contacts.touching("termination").any(dim=1)
+        # Kept per body (asset.termination_bodies order) so that evaluations can say what touched down.
+        self.termination_contacts = self.contacts.touching("termination")
+        self.reset_buf = self.termination_contacts.any(dim=1)
         self.time_out_buf = self.episode_length_buf >= self.max_episode_length
         self.reset_buf |= self.time_out_buf
 

@@ -13,7 +13,7 @@ REACH_DELAYS_S = (0.25, 0.5)  # a thrown ball leaves the policy a few tenths of 
 
 def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = None,
              reach_delays_s: tuple[float, ...] = REACH_DELAYS_S) -> dict:
-    """Run ``policy`` on ``env`` for one episode per world; collect distances and falls.
+    """Run ``policy`` on ``env`` for one episode per world; collect distances and falls (and what fell).
 
     The main figure is the distance ``delay_s`` after each target change; ``reach_delays_s`` give the
     mean distance at those earlier times (the speed of the reach, which catching needs).
@@ -24,16 +24,21 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     last_target = env.target_pos_w.clone()
     first_episode = torch.ones(n, dtype=torch.bool, device=dev)
     fell = torch.zeros(n, dtype=torch.bool, device=dev)
+    bodies = list(env.cfg.asset.termination_bodies)
+    falls_by_body = torch.zeros(len(bodies), dtype=torch.long, device=dev)
+    fall_times = []
     env.episode_length_buf[:] = 0
     distance_trace = []
     sample_steps = {d: int(round(d / env.dt)) for d in (delay_s, *reach_delays_s)}
     samples = {d: [] for d in sample_steps}
     obs = env.get_observations()
     with torch.inference_mode():
-        for _ in range(steps):
+        for step in range(steps):
             obs, _, dones, extras = env.step(policy(obs["policy"]))
-            falls = dones & ~extras["time_outs"]
-            fell |= falls & first_episode
+            falls = dones & ~extras["time_outs"] & first_episode
+            fell |= falls
+            falls_by_body += env.termination_contacts[falls].sum(dim=0)
+            fall_times.append(torch.full((int(falls.sum()),), (step + 1) * env.dt))
             first_episode &= ~dones
             changed = (env.target_pos_w - last_target).norm(dim=1) > 1e-6
             since_change = torch.where(changed | dones, torch.zeros_like(since_change), since_change + 1)
@@ -50,6 +55,9 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
         "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
         "reach_mean_distance_m": {f"{r:g}": _mean(at[r]) for r in reach_delays_s},
         "fall_rate": float(fell.float().mean().item()),
+        # What touched the ground in each first-episode fall (a fall can involve several bodies), and when.
+        "falls_by_body": dict(zip(bodies, falls_by_body.tolist())),
+        "fall_times_s": [round(float(t), 3) for t in torch.cat(fall_times).tolist()] if fall_times else [],
         "health": dict(env.unhealthy_counts),
         "mean_distance_trace_m": distance_trace,
     }

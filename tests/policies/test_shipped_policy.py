@@ -73,4 +73,6 @@ def test_evaluate_tracking_script_on_the_shipped_onnx(tmp_path, capsys):
     # At most one sample per world, 1 s after the reset (none where the target is resampled at that step).
     assert result["num_envs"] == 4 and 0 < result["num_samples"] <= 4
     assert set(result["reach_mean_distance_m"]) == {"0.25", "0.5"}
-    assert "at 0.25 s [m]" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "at 0.25 s [m]" in printed and "falls by body that touched the ground" in printed
+    assert set(result["falls_by_body"]) == {"base", "LF_THIGH", "LH_THIGH", "RF_THIGH", "RH_THIGH"}
