@@ -108,7 +108,7 @@ def test_negative_termination_penalty_is_refused():
 def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env):
     env = fresh_flat_env
     qpos = env.sim.qpos.clone()
-    qpos[0, 2] = 0.15  # world 0: base and thighs on the ground -> termination by contact
+    qpos[0, 2] = 0.15  # world 0: the knees in the ground -> termination by thigh contact
     env.sim.set_state(torch.arange(env.num_envs), qpos, torch.zeros_like(env.sim.qvel))
     env.episode_length_buf[1] = env.max_episode_length - 1  # world 1: times out on this step
     overflows_before = env.unhealthy_counts["overflow"]
@@ -116,3 +116,21 @@ def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env):
     assert dones[0] and dones[1] and not extras["time_outs"][0] and extras["time_outs"][1]
     assert env.unhealthy_counts["overflow"] == overflows_before
     assert reward[0] == pytest.approx(-5.0) and reward[1] >= 0.0
+
+
+def test_cautious_variant_only_raises_the_fall_penalty():
+    from legged_catch.registry import task_registry
+
+    default, _ = task_registry.make_cfgs("anymal_c_catch")
+    cautious, _ = task_registry.make_cfgs("anymal_c_catch_cautious")
+    assert cautious.rewards.termination_penalty == 4 * default.rewards.termination_penalty
+    assert cautious.rewards.scales == default.rewards.scales
+
+
+def test_steady_variant_only_lowers_the_entropy_bonus():
+    from legged_catch.registry import task_registry
+
+    default_env, default_ppo = task_registry.make_cfgs("anymal_c_catch")
+    steady_env, steady_ppo = task_registry.make_cfgs("anymal_c_catch_steady")
+    assert steady_ppo.algorithm.entropy_coef == default_ppo.algorithm.entropy_coef / 10
+    assert steady_env.to_dict() == default_env.to_dict()

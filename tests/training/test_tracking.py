@@ -10,7 +10,7 @@ from legged_catch.training.tracking import evaluate
 def test_a_fall_is_counted_once_with_its_time_and_the_bodies_that_touched(fresh_flat_env):
     env = fresh_flat_env
     qpos = env.sim.qpos.clone()
-    qpos[0, 2] = 0.15  # world 0: base and thighs on the ground on the first step
+    qpos[0, 2] = 0.05  # world 0: the base box (0.1 m half-height) and the thighs deep in the ground
     env.sim.set_state(torch.arange(env.num_envs), qpos, torch.zeros_like(env.sim.qvel))
     result = evaluate(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions), delay_s=0.1, seconds=0.2)
     assert result["fall_rate"] == 1 / env.num_envs

@@ -65,6 +65,12 @@ class AnymalCCatchAgileCfg(AnymalCCatchCfg):
         resample_probability = 0.5
 
 
+class AnymalCCatchCautiousCfg(AnymalCCatchCfg):
+    """A fall costs four times as much: the default's falls are mostly hind knees touching down in reaches."""
+    class rewards(AnymalCCatchCfg.rewards):
+        termination_penalty = 20.0
+
+
 class AnymalCCatchPPOCfg(ConfigNode):
     """rsl-rl-lib 5.5.1 OnPolicyRunner settings (legged_gym's ANYmal C PPO values)."""
     seed = 1
@@ -101,3 +107,9 @@ class AnymalCCatchPPOCfg(ConfigNode):
         lam = 0.95
         desired_kl = 0.01
         max_grad_norm = 1.0
+
+
+class AnymalCCatchSteadyPPOCfg(AnymalCCatchPPOCfg):
+    """A tenth of the entropy bonus: with 0.01 the action std grew from 0.81 to 0.93 over 1300 iterations."""
+    class algorithm(AnymalCCatchPPOCfg.algorithm):
+        entropy_coef = 0.001
