@@ -26,7 +26,7 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     fell = torch.zeros(n, dtype=torch.bool, device=dev)
     bodies = list(env.cfg.asset.termination_bodies)
     falls_by_body = torch.zeros(len(bodies), dtype=torch.long, device=dev)
-    fall_times = []
+    fall_times: list[float] = []
     env.episode_length_buf[:] = 0
     distance_trace = []
     sample_steps = {d: int(round(d / env.dt)) for d in (delay_s, *reach_delays_s)}
@@ -38,7 +38,7 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
             falls = dones & ~extras["time_outs"] & first_episode
             fell |= falls
             falls_by_body += env.termination_contacts[falls].sum(dim=0)
-            fall_times.append(torch.full((int(falls.sum()),), (step + 1) * env.dt))
+            fall_times += [round((step + 1) * env.dt, 3)] * int(falls.sum())
             first_episode &= ~dones
             changed = (env.target_pos_w - last_target).norm(dim=1) > 1e-6
             since_change = torch.where(changed | dones, torch.zeros_like(since_change), since_change + 1)
@@ -57,7 +57,7 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
         "fall_rate": float(fell.float().mean().item()),
         # What touched the ground in each first-episode fall (a fall can involve several bodies), and when.
         "falls_by_body": dict(zip(bodies, falls_by_body.tolist())),
-        "fall_times_s": [round(float(t), 3) for t in torch.cat(fall_times).tolist()] if fall_times else [],
+        "fall_times_s": fall_times,
         "health": dict(env.unhealthy_counts),
         "mean_distance_trace_m": distance_trace,
     }
