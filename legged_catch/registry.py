@@ -59,7 +59,7 @@ def _register_builtin_tasks() -> None:
     task_registry.register("anymal_c_catch_paper", AnymalCCatch, AnymalCCatchPaperCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_agile", AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_cautious", AnymalCCatch, AnymalCCatchCautiousCfg, AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_steady", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchSteadyPPOCfg)
+    task_registry.register("anymal_c_catch_steady", AnymalCCatch, AnymalCCatchPaperCfg, AnymalCCatchSteadyPPOCfg)
 
 
 _register_builtin_tasks()

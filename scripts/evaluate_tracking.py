@@ -56,6 +56,8 @@ def main(argv=None) -> int:
           + "".join(f"  {'at ' + d + ' s [m]':>14}" for d in reach))
     print(f"{result['num_samples']:>8} {result['mean_distance_m']:>14.4f} {result['p95_distance_m']:>13.4f} "
           f"{result['fall_rate']:>10.3f}" + "".join(f"  {v:>14.4f}" for v in reach.values()))
+    print(f"base angular speed while holding a target (from {args.delay:g} s after a change): "
+          f"{result['holding_base_ang_speed_rad_s']:.3f} rad/s")
     falls = ", ".join(f"{body} {count}" for body, count in result["falls_by_body"].items() if count) or "none"
     print(f"falls by body that touched the ground: {falls}")
     if args.json:

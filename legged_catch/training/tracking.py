@@ -16,7 +16,8 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     """Run ``policy`` on ``env`` for one episode per world; collect distances and falls (and what fell).
 
     The main figure is the distance ``delay_s`` after each target change; ``reach_delays_s`` give the
-    mean distance at those earlier times (the speed of the reach, which catching needs).
+    mean distance at those earlier times (the speed of the reach, which catching needs). From
+    ``delay_s`` on, until the next change, the base's angular speed is averaged: how still it holds.
     """
     n, dev = env.num_envs, env.device
     steps = int(round((seconds or env.max_episode_length_s) / env.dt))
@@ -31,6 +32,7 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     distance_trace = []
     sample_steps = {d: int(round(d / env.dt)) for d in (delay_s, *reach_delays_s)}
     samples = {d: [] for d in sample_steps}
+    holding_ang_speed = []
     obs = env.get_observations()
     with torch.inference_mode():
         for step in range(steps):
@@ -47,6 +49,8 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
             distance_trace.append(dist.mean().item())
             for d, k in sample_steps.items():
                 samples[d].append(dist[(since_change == k) & first_episode])
+            holding = (since_change >= sample_steps[delay_s]) & first_episode
+            holding_ang_speed.append(env.base_ang_vel[holding].norm(dim=1))
     at = {d: torch.cat(v).cpu().numpy() if v else np.zeros(0) for d, v in samples.items()}
     d = at[delay_s]
     return {
@@ -54,6 +58,9 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
         "mean_distance_m": _mean(d),
         "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
         "reach_mean_distance_m": {f"{r:g}": _mean(at[r]) for r in reach_delays_s},
+        # How still the base is while it holds a reached target: the camera rides on it, and a swaying
+        # base blurs the ball's events before a throw (onboard, the target is then the nominal net position).
+        "holding_base_ang_speed_rad_s": _mean(torch.cat(holding_ang_speed).cpu().numpy()),
         "fall_rate": float(fell.float().mean().item()),
         # What touched the ground in each first-episode fall (a fall can involve several bodies), and when.
         "falls_by_body": dict(zip(bodies, falls_by_body.tolist())),

@@ -118,19 +118,18 @@ def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env):
     assert reward[0] == pytest.approx(-5.0) and reward[1] >= 0.0
 
 
-def test_cautious_variant_only_raises_the_fall_penalty():
+def test_cautious_variant_is_the_papers_reward_with_a_fall_penalty():
     from legged_catch.registry import task_registry
 
-    default, _ = task_registry.make_cfgs("anymal_c_catch")
     cautious, _ = task_registry.make_cfgs("anymal_c_catch_cautious")
-    assert cautious.rewards.termination_penalty == 4 * default.rewards.termination_penalty
-    assert cautious.rewards.scales == default.rewards.scales
+    assert cautious.rewards.scales == PAPER_WEIGHTS
+    assert cautious.rewards.termination_penalty == 20.0
 
 
-def test_steady_variant_only_lowers_the_entropy_bonus():
+def test_steady_variant_is_the_paper_task_with_a_tenth_of_the_entropy_bonus():
     from legged_catch.registry import task_registry
 
-    default_env, default_ppo = task_registry.make_cfgs("anymal_c_catch")
+    paper_env, paper_ppo = task_registry.make_cfgs("anymal_c_catch_paper")
     steady_env, steady_ppo = task_registry.make_cfgs("anymal_c_catch_steady")
-    assert steady_ppo.algorithm.entropy_coef == default_ppo.algorithm.entropy_coef / 10
-    assert steady_env.to_dict() == default_env.to_dict()
+    assert steady_ppo.algorithm.entropy_coef == paper_ppo.algorithm.entropy_coef / 10
+    assert steady_env.to_dict() == paper_env.to_dict()

@@ -17,3 +17,22 @@ def test_a_fall_is_counted_once_with_its_time_and_the_bodies_that_touched(fresh_
     assert set(result["falls_by_body"]) == set(env.cfg.asset.termination_bodies)
     assert result["falls_by_body"]["base"] == 1
     assert result["fall_times_s"] == [env.dt]  # the world restarts, and its later episode is not counted
+
+
+def test_a_swaying_base_scores_a_higher_holding_angular_speed(fresh_flat_env, monkeypatch):
+    env = fresh_flat_env
+    monkeypatch.setattr(env.cfg.targets, "resample_probability", 0.0)  # one target, held from 1 s on
+    still = evaluate(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions), delay_s=1.0, seconds=2.0)
+    env.reset_idx(torch.arange(env.num_envs))
+    env._refresh_state()
+    env.obs = env._compute_observations()
+    steps = iter(range(10**6))
+    hips = torch.zeros(env.num_actions)
+    hips[::3] = 0.3  # the four HAA joints: the body rolls from side to side every 0.2 s
+
+    def sway(obs):
+        return (hips if next(steps) // 10 % 2 else -hips).expand(obs.shape[0], -1)
+
+    swaying = evaluate(env, sway, delay_s=1.0, seconds=2.0)
+    assert swaying["fall_rate"] == 0.0
+    assert 0.0 <= still["holding_base_ang_speed_rad_s"] < 0.5 * swaying["holding_base_ang_speed_rad_s"]

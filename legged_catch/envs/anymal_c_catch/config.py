@@ -65,9 +65,9 @@ class AnymalCCatchAgileCfg(AnymalCCatchCfg):
         resample_probability = 0.5
 
 
-class AnymalCCatchCautiousCfg(AnymalCCatchCfg):
-    """A fall costs four times as much: the default's falls are mostly hind knees touching down in reaches."""
-    class rewards(AnymalCCatchCfg.rewards):
+class AnymalCCatchCautiousCfg(AnymalCCatchPaperCfg):
+    """The paper's reward plus a fall penalty of 20: its falls are hind knees touching down (docs/training.md)."""
+    class rewards(AnymalCCatchPaperCfg.rewards):
         termination_penalty = 20.0
 
 
@@ -110,6 +110,6 @@ class AnymalCCatchPPOCfg(ConfigNode):
 
 
 class AnymalCCatchSteadyPPOCfg(AnymalCCatchPPOCfg):
-    """A tenth of the entropy bonus: with 0.01 the action std grew from 0.81 to 0.93 over 1300 iterations."""
+    """A tenth of the entropy bonus: with 0.01 the paper-reward run's action std stalls at 0.57 from iteration 250 on."""
     class algorithm(AnymalCCatchPPOCfg.algorithm):
         entropy_coef = 0.001
