@@ -72,20 +72,18 @@ PAPER_WEIGHTS = {"tracking": 4.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05, "dof_v
                  "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
 
 
-def test_weights_are_the_papers_plus_the_sharp_term_times_the_policy_period(flat_env):
-    weights = flat_env.reward_manager.weights
-    assert weights == pytest.approx({k: v * 0.02 for k, v in {**PAPER_WEIGHTS, "tracking_fine": 2.0}.items()})
-    assert flat_env.reward_manager.termination_penalty == 5.0
+def test_default_weights_are_the_papers_times_the_policy_period(flat_env):
+    assert flat_env.reward_manager.weights == pytest.approx({k: v * 0.02 for k, v in PAPER_WEIGHTS.items()})
+    assert flat_env.reward_manager.termination_penalty == 0.0
+    assert "termination" not in flat_env.reward_manager.episode_sums
 
 
-def test_paper_variant_has_exactly_the_papers_reward():
+def test_sharp_variant_adds_the_sharp_term_and_a_fall_penalty():
     from legged_catch.registry import task_registry
 
-    cfg, _ = task_registry.make_cfgs("anymal_c_catch_paper")
-    assert cfg.rewards.scales == PAPER_WEIGHTS
-    assert cfg.rewards.termination_penalty == 0.0
-    manager = RewardManager(cfg.rewards.scales, 0.02, 2, torch.device("cpu"), True, cfg.rewards.termination_penalty)
-    assert "termination" not in manager.episode_sums
+    cfg, _ = task_registry.make_cfgs("anymal_c_catch_sharp")
+    assert cfg.rewards.scales == {**PAPER_WEIGHTS, "tracking_fine": 2.0}
+    assert cfg.rewards.termination_penalty == 5.0
 
 
 def test_fall_penalty_is_charged_once_after_the_positive_clip(flat_env):
@@ -105,8 +103,10 @@ def test_negative_termination_penalty_is_refused():
         RewardManager({}, 0.02, 2, torch.device("cpu"), True, -1.0)
 
 
-def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env):
-    env = fresh_flat_env
+def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env, monkeypatch):
+    env = fresh_flat_env  # with the sharp variant's fall penalty of 5
+    monkeypatch.setattr(env, "reward_manager", RewardManager(env.cfg.rewards.scales, env.dt, env.num_envs, env.device,
+                                                             True, termination_penalty=5.0))
     qpos = env.sim.qpos.clone()
     qpos[0, 2] = 0.15  # world 0: the knees in the ground -> termination by thigh contact
     env.sim.set_state(torch.arange(env.num_envs), qpos, torch.zeros_like(env.sim.qvel))
@@ -126,10 +126,10 @@ def test_cautious_variant_is_the_papers_reward_with_a_fall_penalty():
     assert cautious.rewards.termination_penalty == 20.0
 
 
-def test_steady_variant_is_the_paper_task_with_a_tenth_of_the_entropy_bonus():
+def test_steady_variant_is_the_default_task_with_a_tenth_of_the_entropy_bonus():
     from legged_catch.registry import task_registry
 
-    paper_env, paper_ppo = task_registry.make_cfgs("anymal_c_catch_paper")
+    paper_env, paper_ppo = task_registry.make_cfgs("anymal_c_catch")
     steady_env, steady_ppo = task_registry.make_cfgs("anymal_c_catch_steady")
     assert steady_ppo.algorithm.entropy_coef == paper_ppo.algorithm.entropy_coef / 10
     assert steady_env.to_dict() == paper_env.to_dict()

@@ -39,11 +39,11 @@ class AnymalCCatchCfg(LeggedRobotCfg):
                   "actions"]
 
     class rewards(LeggedRobotCfg.rewards):
+        """The paper's reward (Sec. IV-B); the shipped policy was trained with it."""
         tracking_sigma = 0.1  # r_tr = exp(-|p_target - p_net|^2 / sigma), the paper's exp(-10 d^2)
-        tracking_fine_sigma = 0.01  # a sharper bell: the paper's term is nearly flat inside the net's radius
-        scales = {"tracking": 4.0, "tracking_fine": 2.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05,
-                  "dof_vel": -3e-6, "dof_acc": -5e-7, "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
-        termination_penalty = 5.0  # about half the value of a standing robot: falls cost more than lost reward
+        tracking_fine_sigma = 0.01  # the "tracking_fine" term's bell (weighted in the sharp variant only)
+        scales = {"tracking": 4.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05, "dof_vel": -3e-6, "dof_acc": -5e-7,
+                  "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
 
 
 class AnymalCCatchFlatCfg(AnymalCCatchCfg):
@@ -51,11 +51,13 @@ class AnymalCCatchFlatCfg(AnymalCCatchCfg):
         kind = "flat"
 
 
-class AnymalCCatchPaperCfg(AnymalCCatchCfg):
-    """The paper's reward exactly (Sec. IV-B): no sharp tracking term, no fall penalty."""
+class AnymalCCatchSharpCfg(AnymalCCatchCfg):
+    """Adds a sharp tracking term and a fall penalty of 5. Trained for 10 min it swayed more and caught
+    fewer balls than the paper's reward (docs/training.md)."""
     class rewards(AnymalCCatchCfg.rewards):
-        scales = {k: v for k, v in AnymalCCatchCfg.rewards.scales.items() if k != "tracking_fine"}
-        termination_penalty = 0.0
+        # 2 exp(-100 d^2): the paper's exp(-10 d^2) is nearly flat inside the net's 15 cm radius
+        scales = {**AnymalCCatchCfg.rewards.scales, "tracking_fine": 2.0}
+        termination_penalty = 5.0  # charged after the positive clip
 
 
 class AnymalCCatchAgileCfg(AnymalCCatchCfg):
@@ -65,9 +67,9 @@ class AnymalCCatchAgileCfg(AnymalCCatchCfg):
         resample_probability = 0.5
 
 
-class AnymalCCatchCautiousCfg(AnymalCCatchPaperCfg):
+class AnymalCCatchCautiousCfg(AnymalCCatchCfg):
     """The paper's reward plus a fall penalty of 20: its falls are hind knees touching down (docs/training.md)."""
-    class rewards(AnymalCCatchPaperCfg.rewards):
+    class rewards(AnymalCCatchCfg.rewards):
         termination_penalty = 20.0
 
 
