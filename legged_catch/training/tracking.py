@@ -58,8 +58,8 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
         "mean_distance_m": _mean(d),
         "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
         "reach_mean_distance_m": {f"{r:g}": _mean(at[r]) for r in reach_delays_s},
-        # How still the base is while it holds a reached target: the camera rides on it, and a swaying
-        # base blurs the ball's events before a throw (onboard, the target is then the nominal net position).
+        # How still the base holds a reached target. The camera rides on it, and the frontend's latched
+        # impact points were twice as far off behind a policy that swayed twice as much (docs/training.md).
         "holding_base_ang_speed_rad_s": _mean(torch.cat(holding_ang_speed).cpu().numpy()),
         "fall_rate": float(fell.float().mean().item()),
         # What touched the ground in each first-episode fall (a fall can involve several bodies), and when.
