@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Tune when the onboard runner latches the net target, offline, on recorded throws.
 
-Each recording is replayed once through the event frontend at 100 Hz (as scripts/evaluate_vision.py
-builds it) and the per-update outputs the runner hands ``NetTargetSelector`` (base-frame impact
-point, time to impact, detection count, world-from-base pose) are cached as one npz per throw with
+Each recording is replayed once through the event frontend at 100 Hz (built by
+legged_catch.perception.recorded, as for the other replay scripts), and the per-update outputs the
+runner hands ``NetTargetSelector`` (base-frame impact point, time to impact, detection count,
+world-from-base pose) are cached as one npz per throw with
 the truth of that instant. Every candidate ``NetTargetConfig`` of the grid then runs on the cached
 updates exactly as the runner's ``_frontend_update`` feeds it, and the first latch of each throw is
 scored per speed bin: latched share, latched within the net radius of the true impact on the
@@ -299,10 +300,10 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     results = [(config, evaluate(throws, config, edges, args.min_time_left)) for config in tqdm(configs, desc="configs", unit="config")]
     print(f"{len(configs)} configs on {len(throws)} throws in {time.perf_counter() - started:.1f} s")
-    # Ties on the usable share go to more time left: the policy's net error shrinks with every extra 0.1 s.
     ceiling = ceiling_by_bin(throws, edges, args.min_time_left)
     print(f"usable ceiling (any estimate within {NET_RADIUS} m with >= {args.min_time_left} s left): "
           + ", ".join(f"{label} {share:.0%}" for label, share in ceiling.items()))
+    # Ties on the usable share go to more time left: the policy's net error shrinks with every extra 0.1 s.
     ranked = sorted(results, key=lambda item: (-item[1]["all"]["usable"], -item[1]["all"]["median_time_left_s"], -item[1]["all"]["within"]))
     print(f"\n{'usable':>7} {'<0.15 m':>8} {'latched':>8} {'left s':>7}  config (all bins, best first)")
     for config, result in ranked:
