@@ -24,6 +24,7 @@ from legged_catch.actuators import make_actuator
 from legged_catch.eventsim.simulator import SimulationConfig
 from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.linear_policy import write_linear_policy
+from legged_catch.onboard.net_target import parse_optional_seconds
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadata
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
@@ -41,6 +42,13 @@ NET_RADIUS = NetRing().radius
 
 
 AIM_REGIONS = {"disk": ThrowConfig(), "lateral": ThrowConfig(vertical_max=0.15)}
+
+
+def _latch_window(text: str) -> str:
+    """The runner's --stable-latch-within-s value, checked here by the runner's own parser and passed on as
+    written ('none' must reach the runner: None here means the flag is left unset)."""
+    parse_optional_seconds(text)
+    return text
 
 
 def parse_args() -> argparse.Namespace:
@@ -62,9 +70,9 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--preview-before-latch", choices=("on", "off"), default=None,
                         help="the runner's preview: a settled median not yet latched is already the target "
                              "(default: the runner's)")
-    parser.add_argument("--stable-latch-within-s", default=None,
+    parser.add_argument("--stable-latch-within-s", type=_latch_window, default=None,
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/latch.md)")
-    parser.add_argument("--commit-time-to-impact-s", default=None,
+    parser.add_argument("--commit-time-to-impact-s", type=float, default=None,
                         help="the runner's latest latch before the predicted impact, seconds (default: the runner's)")
     parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
                         help="the runner's impact estimator (none: the net target stays nominal)")

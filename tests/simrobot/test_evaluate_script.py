@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from legged_catch import ROOT_DIR
 
 SCRIPT = ROOT_DIR / "scripts/evaluate_catch.py"
@@ -44,3 +46,14 @@ def test_latch_flags_reach_the_runner_command_line(monkeypatch):
     monkeypatch.setattr(sys, "argv", ["evaluate_catch.py"])
     defaults = runner_parse_args(["--policy", "policy.onnx", *evaluate.runner_args(evaluate.parse_args())])
     assert defaults.stable_latch_within_s == 0.4 and defaults.preview_before_latch == "off"
+
+
+@pytest.mark.parametrize("flag", ["--stable-latch-within-s", "--commit-time-to-impact-s"])
+def test_a_bad_latch_value_is_refused_before_anything_starts(monkeypatch, capsys, flag):
+    from tests.scripts.conftest import load_script
+
+    evaluate = load_script("evaluate_catch")
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", flag, "soon"])
+    with pytest.raises(SystemExit):
+        evaluate.parse_args()
+    assert f"argument {flag}" in capsys.readouterr().err
