@@ -52,13 +52,16 @@ task_registry = TaskRegistry()
 def _register_builtin_tasks() -> None:
     from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg,
                                                   AnymalCCatchCfg, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg,
-                                                  AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg)
+                                                  AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg,
+                                                  AnymalCCatchWithinReachCfg)
 
     task_registry.register("anymal_c_catch", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_flat", AnymalCCatch, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_sharp", AnymalCCatch, AnymalCCatchSharpCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_agile", AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_cautious", AnymalCCatch, AnymalCCatchCautiousCfg, AnymalCCatchPPOCfg)
+    task_registry.register("anymal_c_catch_within_reach", AnymalCCatch, AnymalCCatchWithinReachCfg,
+                           AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_steady", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchSteadyPPOCfg)
 
 

@@ -42,3 +42,38 @@ def test_targets_resample_every_second_with_probability_one_fifth(fresh_flat_env
     # 48 Bernoulli(0.2) draws: mean 0.2, std 0.058; this band holds with > 99.9 % probability.
     assert 0.02 <= rate <= 0.42, rate
     assert changes_on_time > 0
+
+
+def test_height_band_keeps_targets_near_the_spawn_height(fresh_flat_env):
+    env = fresh_flat_env
+    ids = torch.arange(8)
+    assert torch.allclose(env.spawn_net_z_w, env.net_pos_w[:, 2])  # recorded at the reset
+    # As if the net had crouched 0.1 m since the spawn: the paper's box alone spans 0.25 m below to 0.05 m
+    # above the spawn height; the band clips the part below -0.05 m and leaves the rest.
+    env.spawn_net_z_w += 0.1
+    band = 0.05
+    env.cfg.targets.height_band = band
+    try:
+        heights = []
+        for _ in range(100):
+            env.sample_targets(ids)
+            heights.append(env.target_pos_w[:, 2] - env.spawn_net_z_w)
+    finally:
+        env.cfg.targets.height_band = None
+    h = torch.cat(heights)
+    assert (h.abs() <= band + 1e-5).all()
+    at_edge = (h + band).abs() < 1e-5
+    assert 0.6 < at_edge.float().mean() < 0.95  # (0.25 - 0.05) / 0.3 of the box is clipped
+    assert h.max() > 0.5 * band  # the unclipped part is still drawn
+
+
+def test_within_reach_variant_is_the_cautious_one_with_a_15_cm_band():
+    from legged_catch.registry import task_registry
+
+    cautious, _ = task_registry.make_cfgs("anymal_c_catch_cautious")
+    reach, _ = task_registry.make_cfgs("anymal_c_catch_within_reach")
+    default, _ = task_registry.make_cfgs("anymal_c_catch")
+    assert default.targets.height_band is None and cautious.targets.height_band is None
+    assert reach.targets.height_band == 0.15
+    assert reach.rewards.scales == cautious.rewards.scales
+    assert reach.rewards.termination_penalty == cautious.rewards.termination_penalty == 20.0

@@ -2,8 +2,8 @@
 
 from legged_catch.envs.anymal_c_catch.config import (AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg, AnymalCCatchCfg,
                                                      AnymalCCatchFlatCfg, AnymalCCatchPPOCfg, AnymalCCatchSharpCfg,
-                                                     AnymalCCatchSteadyPPOCfg)
+                                                     AnymalCCatchSteadyPPOCfg, AnymalCCatchWithinReachCfg)
 from legged_catch.envs.anymal_c_catch.task import AnymalCCatch
 
 __all__ = ["AnymalCCatch", "AnymalCCatchAgileCfg", "AnymalCCatchCautiousCfg", "AnymalCCatchCfg", "AnymalCCatchFlatCfg",
-           "AnymalCCatchPPOCfg", "AnymalCCatchSharpCfg", "AnymalCCatchSteadyPPOCfg"]
+           "AnymalCCatchPPOCfg", "AnymalCCatchSharpCfg", "AnymalCCatchSteadyPPOCfg", "AnymalCCatchWithinReachCfg"]

@@ -33,6 +33,10 @@ class AnymalCCatchCfg(LeggedRobotCfg):
         range_z = 0.15
         resample_interval_s = 1.0
         resample_probability = 0.2
+        # Keep targets within this height of the net's height at spawn (m), None for the paper's rule
+        # alone. Drawn around the current net, targets random-walk: after 20 s 5 % sat over 0.29 m below
+        # the spawn height, and those over 0.15 m above it were missed by 13 cm (docs/training.md).
+        height_band = None
 
     class observations(LeggedRobotCfg.observations):
         policy = ["impact_point_b", "projected_gravity", "base_lin_vel", "base_ang_vel", "dof_pos", "dof_vel",
@@ -71,6 +75,12 @@ class AnymalCCatchCautiousCfg(AnymalCCatchCfg):
     """The paper's reward plus a fall penalty of 20: its falls are hind knees touching down (docs/training.md)."""
     class rewards(AnymalCCatchCfg.rewards):
         termination_penalty = 20.0
+
+
+class AnymalCCatchWithinReachCfg(AnymalCCatchCautiousCfg):
+    """The cautious variant with targets kept within 15 cm of the spawn height: none out of reach."""
+    class targets(AnymalCCatchCautiousCfg.targets):
+        height_band = 0.15
 
 
 class AnymalCCatchPPOCfg(ConfigNode):

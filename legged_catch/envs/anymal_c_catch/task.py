@@ -26,6 +26,7 @@ class AnymalCCatch(LeggedRobot):
         self.net_offset_b = torch.as_tensor(self._net_offset_in_base(), dtype=torch.float32,
                                             device=self.device).repeat(self.num_envs, 1)
         self.target_pos_w = torch.zeros(self.num_envs, 3, device=self.device)
+        self.spawn_net_z_w = torch.zeros(self.num_envs, device=self.device)
         t = self.cfg.targets
         self._target_range = torch.tensor([t.range_x, t.range_y, t.range_z], device=self.device)
 
@@ -61,9 +62,15 @@ class AnymalCCatch(LeggedRobot):
         u = torch.rand(len(env_ids), 3, device=self.device, generator=self.gen)
         offset_b = (2.0 * u - 1.0) * self._target_range
         quat = self.sim.qpos[env_ids, 3:7]
-        self.target_pos_w[env_ids] = self.net_pos_w[env_ids] + quat_rotate(quat, offset_b)
+        target = self.net_pos_w[env_ids] + quat_rotate(quat, offset_b)
+        band = self.cfg.targets.height_band
+        if band is not None:
+            spawn_z = self.spawn_net_z_w[env_ids]
+            target[:, 2] = torch.clamp(target[:, 2], spawn_z - band, spawn_z + band)
+        self.target_pos_w[env_ids] = target
 
     def _reset_task(self, env_ids: torch.Tensor) -> None:
+        self.spawn_net_z_w[env_ids] = self.net_pos_w[env_ids, 2]
         self.sample_targets(env_ids)
 
     def _post_physics_step_callback(self) -> None:
