@@ -58,6 +58,9 @@ def main(argv=None) -> int:
           f"{result['fall_rate']:>10.3f}" + "".join(f"  {v:>14.4f}" for v in reach.values()))
     print(f"base angular speed while holding a target (from {args.delay:g} s after a change): "
           f"{result['holding_base_ang_speed_rad_s']:.3f} rad/s")
+    heights = ", ".join(f"{name} m: {v['mean_distance_m']:.4f} m ({v['count']})"
+                        for name, v in result["mean_distance_by_target_height_m"].items())
+    print(f"mean distance by target height above the spawn height (samples): {heights}")
     falls = ", ".join(f"{body} {count}" for body, count in result["falls_by_body"].items() if count) or "none"
     print(f"falls by body that touched the ground: {falls}")
     if args.json:

@@ -9,6 +9,8 @@ from legged_catch.training.policies import Policy
 
 
 REACH_DELAYS_S = (0.25, 0.5)  # a thrown ball leaves the policy a few tenths of a second: how fast is the net there
+# Targets drawn around the current net random-walk in height; the paper's box is +-0.15 m around the net.
+HEIGHT_BINS_M = {"below -0.15": (-np.inf, -0.15), "within 0.15": (-0.15, 0.15), "above 0.15": (0.15, np.inf)}
 
 
 def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = None,
@@ -32,6 +34,7 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     distance_trace = []
     sample_steps = {d: int(round(d / env.dt)) for d in (delay_s, *reach_delays_s)}
     samples = {d: [] for d in sample_steps}
+    target_heights = []  # of the delay_s samples: target height above the net's height at the spawn
     holding_ang_speed = []
     obs = env.get_observations()
     with torch.inference_mode():
@@ -49,14 +52,23 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
             distance_trace.append(dist.mean().item())
             for d, k in sample_steps.items():
                 samples[d].append(dist[(since_change == k) & first_episode])
+            due = (since_change == sample_steps[delay_s]) & first_episode
+            target_heights.append((env.target_pos_w[:, 2] - env.spawn_net_z_w)[due])
             holding = (since_change >= sample_steps[delay_s]) & first_episode
             holding_ang_speed.append(env.base_ang_vel[holding].norm(dim=1))
     at = {d: torch.cat(v).cpu().numpy() if v else np.zeros(0) for d, v in samples.items()}
     d = at[delay_s]
+    heights = torch.cat(target_heights).cpu().numpy()
+    by_height = {}
+    for name, (lo, hi) in HEIGHT_BINS_M.items():
+        inside = (heights >= lo) & (heights < hi)
+        by_height[name] = {"count": int(inside.sum()), "mean_distance_m": _mean(d[inside])}
     return {
         "num_envs": n, "seconds": steps * env.dt, "delay_s": delay_s, "num_samples": int(d.size),
         "mean_distance_m": _mean(d),
         "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
+        # Where the misses are: targets far above the spawn height are out of the legs' reach.
+        "mean_distance_by_target_height_m": by_height,
         "reach_mean_distance_m": {f"{r:g}": _mean(at[r]) for r in reach_delays_s},
         # How still the base holds a reached target. The camera rides on it, and the frontend's latched
         # impact points were twice as far off behind a policy that swayed twice as much (docs/training.md).

@@ -36,3 +36,17 @@ def test_a_swaying_base_scores_a_higher_holding_angular_speed(fresh_flat_env, mo
     swaying = evaluate(env, sway, delay_s=1.0, seconds=2.0)
     assert swaying["fall_rate"] == 0.0
     assert 0.0 <= still["holding_base_ang_speed_rad_s"] < 0.5 * swaying["holding_base_ang_speed_rad_s"]
+
+
+def test_distances_are_split_by_the_target_height_above_the_spawn(fresh_flat_env, monkeypatch):
+    env = fresh_flat_env
+    monkeypatch.setattr(env.cfg.targets, "resample_probability", 0.0)
+    env.target_pos_w[:4, 2] = env.spawn_net_z_w[:4] + 0.4  # out of reach above
+    env.target_pos_w[4:, 2] = env.spawn_net_z_w[4:]
+    result = evaluate(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions), delay_s=0.2, seconds=0.4)
+    bins = result["mean_distance_by_target_height_m"]
+    assert bins["above 0.15"]["count"] == 4 and bins["within 0.15"]["count"] == 4
+    assert bins["below -0.15"]["count"] == 0
+    assert bins["above 0.15"]["mean_distance_m"] > bins["within 0.15"]["mean_distance_m"] + 0.3
+    counts = sum(b["count"] for b in bins.values())
+    assert counts == result["num_samples"]
