@@ -41,8 +41,8 @@ def test_a_swaying_base_scores_a_higher_holding_angular_speed(fresh_flat_env, mo
 def test_distances_are_split_by_the_target_height_above_the_spawn(fresh_flat_env, monkeypatch):
     env = fresh_flat_env
     monkeypatch.setattr(env.cfg.targets, "resample_probability", 0.0)
-    env.target_pos_w[:4, 2] = env.spawn_net_z_w[:4] + 0.4  # out of reach above
-    env.target_pos_w[4:, 2] = env.spawn_net_z_w[4:]
+    env.target_pos_w[:] = env.net_pos_w  # on the net, then worlds 0-3 lift theirs out of reach
+    env.target_pos_w[:4, 2] = env.spawn_net_z_w[:4] + 0.4
     result = evaluate(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions), delay_s=0.2, seconds=0.4)
     bins = result["mean_distance_by_target_height_m"]
     assert bins["above 0.15"]["count"] == 4 and bins["within 0.15"]["count"] == 4
