@@ -168,7 +168,8 @@ class LeggedRobot(VecEnv):
         fell = self.reset_buf & ~self.time_out_buf & ~unhealthy
         rew = self.reward_manager.compute(self, fell)
         rew = torch.where(unhealthy, torch.zeros_like(rew), rew)
-        self.extras = {"time_outs": self.time_out_buf.clone(), "log": {}}
+        # "falls": ended by a termination contact (not a time-out, not an unhealthy world's reset)
+        self.extras = {"time_outs": self.time_out_buf.clone(), "falls": fell.clone(), "log": {}}
         env_ids = self.reset_buf.nonzero(as_tuple=False).flatten()
         if len(env_ids):
             self.reset_idx(env_ids)

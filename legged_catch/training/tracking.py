@@ -40,7 +40,7 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     with torch.inference_mode():
         for step in range(steps):
             obs, _, dones, extras = env.step(policy(obs["policy"]))
-            falls = dones & ~extras["time_outs"] & first_episode
+            falls = extras["falls"] & first_episode
             fell |= falls
             falls_by_body += env.termination_contacts[falls].sum(dim=0)
             fall_times += [round((step + 1) * env.dt, 3)] * int(falls.sum())

@@ -19,6 +19,15 @@ def test_a_fall_is_counted_once_with_its_time_and_the_bodies_that_touched(fresh_
     assert result["fall_times_s"] == [env.dt]  # the world restarts, and its later episode is not counted
 
 
+def test_a_world_reset_as_non_finite_is_not_a_fall(fresh_flat_env):
+    env = fresh_flat_env
+    count = env.unhealthy_counts["nonfinite"]
+    env.sim.qvel[3, 7] = float("nan")
+    result = evaluate(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions), delay_s=0.1, seconds=0.2)
+    assert env.unhealthy_counts["nonfinite"] == count + 1  # it was reset, and the health count says so
+    assert result["fall_rate"] == 0.0 and result["fall_times_s"] == []
+
+
 def test_a_swaying_base_scores_a_higher_holding_angular_speed(fresh_flat_env, monkeypatch):
     env = fresh_flat_env
     monkeypatch.setattr(env.cfg.targets, "resample_probability", 0.0)  # one target, held from 1 s on
