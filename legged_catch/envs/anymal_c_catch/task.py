@@ -56,7 +56,11 @@ class AnymalCCatch(LeggedRobot):
 
     # -- targets ------------------------------------------------------------------------------
     def sample_targets(self, env_ids: torch.Tensor) -> None:
-        """New targets for ``env_ids``: uniform box around the current net position, base-frame axes."""
+        """New targets for ``env_ids``: uniform box around the current net position, base-frame axes.
+
+        With ``targets.height_band`` the height is then clamped to the spawn height +- the band, so that
+        repeated draws cannot walk the target out of the legs' reach.
+        """
         if len(env_ids) == 0:
             return
         u = torch.rand(len(env_ids), 3, device=self.device, generator=self.gen)
