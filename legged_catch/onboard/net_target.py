@@ -24,6 +24,8 @@ target already; off by default, it caught no more (docs/latch.md).
 
 from __future__ import annotations
 
+import argparse
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,8 +52,19 @@ class NetTargetConfig:
 
 
 def parse_optional_seconds(text: str) -> float | None:
-    """A command-line value for ``stable_latch_within_s``: seconds, or 'none' for no window."""
-    return None if text.lower() == "none" else float(text)
+    """A command-line value for ``stable_latch_within_s``: positive seconds, or 'none' for no window.
+
+    Raises argparse's ArgumentTypeError, so that the error names the flag and says what it expects.
+    """
+    if text.lower() == "none":
+        return None
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = float("nan")
+    if not seconds > 0:
+        raise argparse.ArgumentTypeError(f"expected positive seconds or 'none', got {text!r}")
+    return seconds
 
 
 class NetTargetSelector:

@@ -64,6 +64,16 @@ def test_the_runner_command_line_selects_the_latch_timing(flags, within_s, commi
     assert (args.stable_latch_within_s, args.commit_time_to_impact_s) == (within_s, commit_s)
 
 
+@pytest.mark.parametrize("value", ["soon", "0", "-0.2", "nan"])
+def test_the_runner_command_line_refuses_a_bad_window_by_name(capsys, value):
+    from legged_catch.onboard.__main__ import parse_args
+
+    with pytest.raises(SystemExit):
+        parse_args(["--policy", "policy.onnx", "--stable-latch-within-s", value])
+    err = capsys.readouterr().err
+    assert f"argument --stable-latch-within-s: expected positive seconds or 'none', got '{value}'" in err
+
+
 def test_preview_sends_the_settled_median_before_the_latch_and_hands_over_to_it():
     selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=0.4, preview_before_latch=True))
     feed(selector, 200_000, [POINT_B] * 3)
