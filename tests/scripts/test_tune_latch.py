@@ -161,6 +161,7 @@ def test_usable_ceiling_needs_a_good_estimate_early_enough(tune):
     assert ceiling["<8"] == 0.5 and ceiling["all"] == 0.5 and np.isnan(ceiling["<10"])
 
 
-def test_a_bad_grid_value_is_refused_before_any_replay(tune, tmp_path):
-    with pytest.raises(SystemExit, match="stable_latch_within_s must be positive"):
+def test_a_bad_grid_value_is_refused_before_any_replay(tune, tmp_path, capsys):
+    with pytest.raises(SystemExit):
         tune.main(["--data", str(tmp_path), "--stable-within-s", "0"])
+    assert "argument --stable-within-s: expected positive seconds or 'none', got '0'" in capsys.readouterr().err
