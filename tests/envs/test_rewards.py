@@ -114,6 +114,7 @@ def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env, mo
     overflows_before = env.unhealthy_counts["overflow"]
     _, reward, dones, extras = env.step(torch.zeros(env.num_envs, 12))
     assert dones[0] and dones[1] and not extras["time_outs"][0] and extras["time_outs"][1]
+    assert extras["falls"][0] and not extras["falls"][1:].any()  # the mask evaluations count
     assert env.unhealthy_counts["overflow"] == overflows_before
     assert reward[0] == pytest.approx(-5.0) and reward[1] >= 0.0
 

@@ -10,12 +10,22 @@ from legged_catch.training.tracking import evaluate
 def test_a_fall_is_counted_once_with_its_time_and_the_bodies_that_touched(fresh_flat_env):
     env = fresh_flat_env
     qpos = env.sim.qpos.clone()
-    qpos[0, 2] = 0.05  # world 0: the base box (0.1 m half-height) and the thighs deep in the ground
+    # World 0 kneels: shanks folded up, the knees (6 cm spheres on the thighs) 2-3 cm in the ground, the base
+    # clear. (A base pushed into the ground makes too many contacts on some heightfield cells: that world
+    # overflows and is reset as unhealthy, which is not a fall.)
+    qpos[0, 2] = 0.21
+    for i, name in enumerate(env.cfg.asset.joint_names):
+        sign = 1.0 if name[1] == "F" else -1.0
+        if name.endswith("HFE") or name.endswith("KFE"):
+            qpos[0, env.qpos_idx[i]] = sign * (0.4 if name.endswith("HFE") else -2.6)
     env.sim.set_state(torch.arange(env.num_envs), qpos, torch.zeros_like(env.sim.qvel))
+    overflows = env.unhealthy_counts["overflow"]
     result = evaluate(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions), delay_s=0.1, seconds=0.2)
+    assert env.unhealthy_counts["overflow"] == overflows
     assert result["fall_rate"] == 1 / env.num_envs
     assert set(result["falls_by_body"]) == set(env.cfg.asset.termination_bodies)
-    assert result["falls_by_body"]["base"] == 1
+    assert result["falls_by_body"]["base"] == 0
+    assert result["falls_by_body"]["LH_THIGH"] == result["falls_by_body"]["RH_THIGH"] == 1
     assert result["fall_times_s"] == [env.dt]  # the world restarts, and its later episode is not counted
 
 
