@@ -51,9 +51,10 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
             dist = (env.net_pos_w - env.target_pos_w).norm(dim=1)
             distance_trace.append(dist.mean().item())
             for d, k in sample_steps.items():
-                samples[d].append(dist[(since_change == k) & first_episode])
-            due = (since_change == sample_steps[delay_s]) & first_episode
-            target_heights.append((env.target_pos_w[:, 2] - env.spawn_net_z_w)[due])
+                due = (since_change == k) & first_episode
+                samples[d].append(dist[due])
+                if d == delay_s:
+                    target_heights.append((env.target_pos_w[:, 2] - env.spawn_net_z_w)[due])
             holding = (since_change >= sample_steps[delay_s]) & first_episode
             holding_ang_speed.append(env.base_ang_vel[holding].norm(dim=1))
     at = {d: torch.cat(v).cpu().numpy() if v else np.zeros(0) for d, v in samples.items()}

@@ -48,9 +48,11 @@ def test_height_band_keeps_targets_near_the_spawn_height(fresh_flat_env):
     env = fresh_flat_env
     ids = torch.arange(8)
     assert torch.allclose(env.spawn_net_z_w, env.net_pos_w[:, 2])  # recorded at the reset
-    # As if the net had crouched 0.1 m since the spawn: the paper's box alone spans 0.25 m below to 0.05 m
-    # above the spawn height; the band clips the part below -0.05 m and leaves the rest.
-    env.spawn_net_z_w += 0.1
+    # The robot crouched 0.1 m since the spawn: the paper's box alone spans 0.25 m below to 0.05 m above the
+    # spawn height; the band clips the part below -0.05 m and leaves the rest.
+    qpos = env.sim.qpos.clone()
+    qpos[:, 2] -= 0.1
+    env.sim.set_state(ids, qpos, env.sim.qvel.clone())
     band = 0.05
     env.cfg.targets.height_band = band
     try:

@@ -26,7 +26,6 @@ class AnymalCCatch(LeggedRobot):
         self.net_offset_b = torch.as_tensor(self._net_offset_in_base(), dtype=torch.float32,
                                             device=self.device).repeat(self.num_envs, 1)
         self.target_pos_w = torch.zeros(self.num_envs, 3, device=self.device)
-        self.spawn_net_z_w = torch.zeros(self.num_envs, device=self.device)
         t = self.cfg.targets
         self._target_range = torch.tensor([t.range_x, t.range_y, t.range_z], device=self.device)
 
@@ -48,6 +47,12 @@ class AnymalCCatch(LeggedRobot):
     def net_pos_b(self) -> torch.Tensor:
         """Net centre in the base frame (num_envs, 3)."""
         return self.net_offset_b
+
+    @property
+    def spawn_net_z_w(self) -> torch.Tensor:
+        """World height of the net at this episode's spawn (num_envs,): the base starts upright at
+        ``init_state.pos`` above its origin."""
+        return self.env_origins[:, 2] + self.cfg.init_state.pos[2] + self.net_offset_b[:, 2]
 
     @property
     def target_pos_b(self) -> torch.Tensor:
@@ -74,7 +79,6 @@ class AnymalCCatch(LeggedRobot):
         self.target_pos_w[env_ids] = target
 
     def _reset_task(self, env_ids: torch.Tensor) -> None:
-        self.spawn_net_z_w[env_ids] = self.net_pos_w[env_ids, 2]
         self.sample_targets(env_ids)
 
     def _post_physics_step_callback(self) -> None:
