@@ -19,35 +19,20 @@ import json
 import sys
 from pathlib import Path
 
-from legged_catch.registry import task_registry
-from legged_catch.training.cli import add_checkpoint_args, add_task_args, default_device
-from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
-from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
+from legged_catch.training.cli import add_policy_source_args, add_task_args, evaluation_env_and_policy
 from legged_catch.training.tracking import evaluate
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_task_args(p, num_envs=64, num_envs_help="number of parallel worlds (default 64)")
-    add_checkpoint_args(p)
-    p.add_argument("--log_root", default=str(LOG_ROOT))
-    p.add_argument("--onnx", default=None, help="evaluate this ONNX policy instead of a checkpoint")
+    add_policy_source_args(p)
     p.add_argument("--delay", type=float, default=1.0, help="seconds after a target change to sample")
     p.add_argument("--seconds", type=float, default=None, help="evaluation length (default: one episode)")
     p.add_argument("--pushes", action="store_true", help="keep random pushes on")
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
-    device = args.device or default_device()
-    overrides = {"env": {"num_envs": args.num_envs}, "domain_rand": {"push_robots": args.pushes}}
-    if args.seed is not None:
-        overrides["seed"] = args.seed
-    env_cfg, runner_cfg = task_registry.make_cfgs(args.task, overrides)
-    env = task_registry.make_env(args.task, env_cfg, device)
-    if args.onnx:
-        policy, source = load_onnx_policy(Path(args.onnx), env.obs_groups["policy"].size), args.onnx
-    else:
-        ckpt = find_checkpoint(find_run(args.task, args.load_run, root=Path(args.log_root)), args.checkpoint)
-        policy, source = load_checkpoint_policy(env, runner_cfg, ckpt, device), str(ckpt)
+    env, policy, source, device = evaluation_env_and_policy(args, {"domain_rand": {"push_robots": args.pushes}})
     result = evaluate(env, policy, args.delay, args.seconds)
     result.update({"policy": source, "device": device, "task": args.task})
     print(f"\npolicy {source} on {device}, {args.task}, {args.num_envs} envs, {result['seconds']:.0f} s")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import Callable
 
 import torch
 
@@ -24,3 +26,30 @@ def add_task_args(parser: argparse.ArgumentParser, num_envs: int | None = None,
 def add_checkpoint_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--load_run", default="-1", help="run folder name or path under logs/<task>/ (-1: newest)")
     parser.add_argument("--checkpoint", type=int, default=-1, help="checkpoint iteration (-1: latest)")
+
+
+def add_policy_source_args(parser: argparse.ArgumentParser) -> None:
+    """Which policy an evaluation runs: a run's checkpoint (legged_gym's flags) or an ONNX file."""
+    from legged_catch.training.runs import LOG_ROOT
+
+    add_checkpoint_args(parser)
+    parser.add_argument("--log_root", default=str(LOG_ROOT))
+    parser.add_argument("--onnx", default=None, help="evaluate this ONNX policy instead of a checkpoint")
+
+
+def evaluation_env_and_policy(args: argparse.Namespace, overrides: dict) -> tuple[object, Callable, str, str]:
+    """The env of ``args.task`` (config ``overrides``, plus ``--num_envs`` and ``--seed``) and the policy the
+    flags name; returns (env, policy, where the policy came from, device)."""
+    from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
+    from legged_catch.training.runs import find_checkpoint, find_run
+
+    device = args.device or default_device()
+    overrides = {**overrides, "env": {**overrides.get("env", {}), "num_envs": args.num_envs}}
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    env_cfg, runner_cfg = task_registry.make_cfgs(args.task, overrides)
+    env = task_registry.make_env(args.task, env_cfg, device)
+    if args.onnx:
+        return env, load_onnx_policy(Path(args.onnx), env.obs_groups["policy"].size), args.onnx, device
+    checkpoint = find_checkpoint(find_run(args.task, args.load_run, root=Path(args.log_root)), args.checkpoint)
+    return env, load_checkpoint_policy(env, runner_cfg, checkpoint, device), str(checkpoint), device

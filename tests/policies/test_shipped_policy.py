@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 
+import pytest
 import torch
 
 from legged_catch import RESOURCES_DIR
 from legged_catch.registry import task_registry
 from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
 from legged_catch.training.runs import find_checkpoint
+from legged_catch.training.reach import step_response
 from legged_catch.training.tracking import evaluate
 from tests.scripts.conftest import load_script
 
@@ -41,16 +43,21 @@ def test_shipped_onnx_keeps_net_on_fixed_targets(rough_env, monkeypatch):
 
 def _mean_distance(env, policy) -> float:
     """Mean over 8 worlds and 4 s (from the reset, so the approach counts) of the net-to-target distance."""
-    torch.manual_seed(0)
-    env.gen.manual_seed(0)
-    env.reset_idx(torch.arange(env.num_envs))
-    env._refresh_state()
-    env.obs = env._compute_observations()
+    _reset(env)
     result = evaluate(env, policy, delay_s=1.0, seconds=4.0)
     assert result["fall_rate"] == 0.0
     assert set(result["reach_mean_distance_m"]) == {"0.25", "0.5"}
     trace = result["mean_distance_trace_m"]
     return sum(trace) / len(trace)
+
+
+def _reset(env) -> None:
+    """Every world restarts, seeded: the test does not depend on what ran before."""
+    torch.manual_seed(0)
+    env.gen.manual_seed(0)
+    env.reset_idx(torch.arange(env.num_envs))
+    env._refresh_state()
+    env.obs = env._compute_observations()
 
 
 def test_shipped_checkpoint_and_onnx_agree(rough_env):
@@ -76,3 +83,29 @@ def test_evaluate_tracking_script_on_the_shipped_onnx(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "at 0.25 s [m]" in printed and "falls by body that touched the ground" in printed
     assert set(result["falls_by_body"]) == {"base", "LF_THIGH", "LH_THIGH", "RF_THIGH", "RH_THIGH"}
+
+
+def test_shipped_onnx_gets_the_net_to_a_sideways_jump_within_half_a_second(rough_env, monkeypatch):
+    # scripts/evaluate_reach.py on 120 CPU worlds: a 0.3 m jump is inside the net's radius after 0.13 s.
+    monkeypatch.setattr(rough_env.cfg.domain_rand, "push_robots", False)
+    policy = load_onnx_policy(SHIPPED / "policy.onnx", rough_env.get_observations()["policy"].shape[1])
+    _reset(rough_env)
+    result = step_response(rough_env, policy, [(0.0, 0.3, 0.0), (0.0, -0.3, 0.0)], settle_s=0.5, hold_s=1.0)
+    for row in result["offsets"]:
+        assert row["worlds"] >= 3
+        assert row["within_radius_share"]["0.5"] >= 0.75 and row["mean_distance_m"]["1"] < 0.10
+
+
+def test_evaluate_reach_script_on_the_shipped_onnx(tmp_path, capsys):
+    out = tmp_path / "reach.json"
+    script = load_script("evaluate_reach")
+    assert script.main(["--onnx", str(SHIPPED / "policy.onnx"), "--num_envs", "4", "--lateral", "0.2",
+                        "--settle", "0.2", "--device", "cpu", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert [row["offset_b_m"] for row in result["offsets"]] == [[0.0, 0.2, 0.0], [0.0, -0.2, 0.0]]
+    assert all(row["worlds"] + result["dropped_worlds"] >= 2 for row in result["offsets"])
+    printed = capsys.readouterr().out
+    assert "in@0.4s" in printed and "median t" in printed
+    with pytest.raises(SystemExit):
+        script.main(["--num_envs", "1", "--lateral", "0.2", "--device", "cpu"])  # 2 offsets, 1 world
+    assert "fewer than the 2 offsets" in capsys.readouterr().err

@@ -78,6 +78,17 @@ class AnymalCCatch(LeggedRobot):
             target[:, 2] = torch.clamp(target[:, 2], spawn_z - band, spawn_z + band)
         self.target_pos_w[env_ids] = target
 
+    def set_targets_w(self, env_ids: torch.Tensor, targets_w: torch.Tensor) -> None:
+        """Put the targets of ``env_ids`` at world points ``targets_w`` (len(env_ids), 3), as a latched
+        impact point would; the observations are refreshed, so the next action already sees them."""
+        targets_w = torch.as_tensor(targets_w, dtype=torch.float32, device=self.device)
+        if targets_w.shape != (len(env_ids), 3):
+            raise ValueError(f"targets_w must have shape ({len(env_ids)}, 3), got {tuple(targets_w.shape)}")
+        if not torch.isfinite(targets_w).all():
+            raise ValueError("targets_w contain NaN or inf")
+        self.target_pos_w[env_ids] = targets_w
+        self.obs = self._compute_observations()
+
     def _reset_task(self, env_ids: torch.Tensor) -> None:
         self.sample_targets(env_ids)
 
