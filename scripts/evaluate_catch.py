@@ -10,6 +10,7 @@ from the ball first in view to the latched target, and the runner's step timings
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import signal
 import sys
@@ -23,17 +24,22 @@ from legged_catch import RESOURCES_DIR, ROOT_DIR
 from legged_catch.actuators import make_actuator
 from legged_catch.eventsim.simulator import SimulationConfig
 from legged_catch.eventsim.throw import ThrowConfig
+from legged_catch.onboard.__main__ import parse_args as parse_onboard_args
+from legged_catch.onboard.__main__ import runner_config
 from legged_catch.onboard.linear_policy import write_linear_policy
 from legged_catch.onboard.net_target import parse_optional_seconds
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadata
+from legged_catch.onboard.runner import OnboardRunner
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.simrobot.bridge import LockstepBridge
 from legged_catch.simrobot.catch_trial import SPEED_BINS, TrialConfig, camera_config_for, pitch_camera, run_trial
+from legged_catch.simrobot.in_process import InProcessEndpoint
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.reach_policy import write_reach_policy
 from legged_catch.simrobot.robot import MujocoRobot
 from legged_catch.simrobot.runner_process import RunnerProcess
+from legged_catch.simrobot.truth_estimator import TruthEstimator
 
 # Paper Table I: catch success by throw speed (22 throws in all, within 0.6 m of the net).
 TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch/policy.onnx"
@@ -74,8 +80,10 @@ def parse_args() -> argparse.Namespace:
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/latch.md)")
     parser.add_argument("--commit-time-to-impact-s", type=float, default=None,
                         help="the runner's latest latch before the predicted impact, seconds (default: the runner's)")
-    parser.add_argument("--estimator", choices=("frontend", "none"), default="frontend",
-                        help="the runner's impact estimator (none: the net target stays nominal)")
+    parser.add_argument("--estimator", choices=("frontend", "none", "truth"), default="frontend",
+                        help="the runner's impact estimator (none: the net target stays nominal; truth: the true "
+                             "crossing point from the ball's first view on, with the runner in this process: what "
+                             "the policy catches with perfect perception)")
     parser.add_argument("--actuator", choices=("pd", "net"), default="net",
                         help="joint drive model of the sim robot: the shipped actuator net, or the PD law")
     parser.add_argument("--mjcf", type=Path, default=MJCF)
@@ -120,9 +128,23 @@ def _exit_on_sigterm(signum, frame) -> None:
     raise SystemExit(f"stopped by signal {signum}")  # unwinds the context managers: the runner stops too
 
 
+def in_process_runner(policy_path: Path, flags: tuple[str, ...]):
+    """The runner core in this process with the sim-only truth estimator, set up by the runner's own flags;
+    returns the bridge's endpoint, the runner and the per-throw announce hook."""
+    estimator = TruthEstimator()
+    runner = OnboardRunner(OnnxPolicy(policy_path), estimator,
+                           runner_config(parse_onboard_args(["--policy", str(policy_path), *flags])))
+    return InProcessEndpoint(runner), runner, estimator.announce
+
+
+def runner_stats(runner) -> dict | None:
+    """Drops, holds and timings of the runner (read back from its process, or asked in this one)."""
+    return runner.stats() if isinstance(runner, OnboardRunner) else runner.stats
+
+
 def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
-    """The onboard runner's flags this evaluation sets (the rest keep the runner's defaults)."""
-    flags = ["--estimator", args.estimator]
+    """The onboard runner's latch flags this evaluation sets (the rest keep the runner's defaults)."""
+    flags = []
     for flag, value in (("--refine-while-latched", args.refine_while_latched),
                         ("--preview-before-latch", args.preview_before_latch),
                         ("--stable-latch-within-s", args.stable_latch_within_s),
@@ -154,16 +176,21 @@ def main() -> int:
         pitch_camera(robot, args.camera_pitch_up_deg)
     sim_config = SimulationConfig(camera=camera_config_for(robot), throw=AIM_REGIONS[args.aim])
     bins, started, runner_flags = [], time.perf_counter(), runner_args(args)
-    with UdpEndpoint(UdpAddress("127.0.0.1", 0)) as sim_socket, \
-            RunnerProcess(policy_path, sim_socket.address, runner_flags) as runner:
-        sim_socket.peer = runner.address
-        bridge = LockstepBridge(robot, sim_socket, metadata.control_dt, NetRing(metadata.net_offset_b))
+    with contextlib.ExitStack() as stack:
+        if args.estimator == "truth":
+            endpoint, runner, announce = in_process_runner(policy_path, runner_flags)
+        else:
+            endpoint = stack.enter_context(UdpEndpoint(UdpAddress("127.0.0.1", 0)))
+            runner = stack.enter_context(RunnerProcess(policy_path, endpoint.address,
+                                                       ("--estimator", args.estimator, *runner_flags)))
+            endpoint.peer, announce = runner.address, None
+        bridge = LockstepBridge(robot, endpoint, metadata.control_dt, NetRing(metadata.net_offset_b))
         for b, (label, speed_range, paper) in enumerate(SPEED_BINS):
             results = []
             for i in range(args.throws_per_bin):
                 seed = args.seed * 10_000 + b * 1000 + i
                 result = run_trial(bridge, robot, np.asarray(metadata.default_joint_pos), sim_config, speed_range, seed,
-                                   TrialConfig())
+                                   TrialConfig(), announce)
                 results.append(result)
                 print(f"[{time.perf_counter() - started:7.1f} s] bin {label:>4} throw {i + 1}/{args.throws_per_bin}: "
                       f"{result.speed:5.2f} m/s, aim {result.aim_deviation_m:.2f} m, "
@@ -178,7 +205,7 @@ def main() -> int:
               "estimator": args.estimator, "actuator": args.actuator, "camera_pitch_up_deg": sim_config.camera.pitch_up_deg,
               "seed": args.seed, "aim": args.aim, "runner_args": list(runner_flags),
               "throws_per_bin": args.throws_per_bin,
-              "bins": bins, "runner": runner.stats, "wall_s": time.perf_counter() - started}
+              "bins": bins, "runner": runner_stats(runner), "wall_s": time.perf_counter() - started}
     print(f"\n{'speed':>6} {'throws':>6} {'caught':>6} {'success':>8} {'paper':>6} {'latched':>7} "
           f"{'err<0.15m':>9} {'med err':>8} {'view->latch':>11} {'fell':>4}")
     for row in bins:
@@ -186,12 +213,13 @@ def main() -> int:
               f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} {row['latched_within_net_radius']:>9} "
               f"{_fmt(row['latched_target_error_m_median'], '{:.2f} m'):>8} "
               f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11} {row['fell']:>4}")
-    if runner.stats:
-        for name, timing in runner.stats["timing"].items():
+    stats = report["runner"]
+    if stats:
+        for name, timing in stats["timing"].items():
             if timing.get("count"):
                 print(f"runner {name:>15}: mean {timing['mean_ms']:.2f} ms, p99 {timing['p99_ms']:.2f} ms, "
                       f"max {timing['max_ms']:.2f} ms over {timing['count']} calls")
-        print(f"runner drops: {runner.stats['dropped'] or 'none'}; stance holds: {runner.stats['held_stance'] or 'none'}")
+        print(f"runner drops: {stats['dropped'] or 'none'}; stance holds: {stats['held_stance'] or 'none'}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2))

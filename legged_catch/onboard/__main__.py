@@ -51,19 +51,23 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def runner_config(args: argparse.Namespace) -> RunnerConfig:
+    """The runner's settings that the command line sets."""
+    return RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
+                                               stability_tolerance_m=args.stability_tolerance_m,
+                                               commit_time_to_impact_s=args.commit_time_to_impact_s,
+                                               stable_latch_within_s=args.stable_latch_within_s,
+                                               refine_while_latched=args.refine_while_latched == "on",
+                                               preview_before_latch=args.preview_before_latch == "on"))
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     logging.basicConfig(level=args.log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     try:
         policy = OnnxPolicy(args.policy, args.metadata)
         estimator = ESTIMATORS[args.estimator]()
-        config = RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
-                                                     stability_tolerance_m=args.stability_tolerance_m,
-                                                     commit_time_to_impact_s=args.commit_time_to_impact_s,
-                                                     stable_latch_within_s=args.stable_latch_within_s,
-                                                     refine_while_latched=args.refine_while_latched == "on",
-                                                     preview_before_latch=args.preview_before_latch == "on"))
-        runner = OnboardRunner(policy, estimator, config)
+        runner = OnboardRunner(policy, estimator, runner_config(args))
     except (PolicyMetadataError, EstimatorUnavailable, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -15,12 +15,20 @@ from typing import Protocol
 
 import numpy as np
 
-from legged_catch.onboard.messages import MAX_EVENTS_PER_MESSAGE, EventBatch, JointTargets, MessageError, TargetFlags, decode
-from legged_catch.onboard.transport import UdpEndpoint
+from legged_catch.onboard.messages import (MAX_EVENTS_PER_MESSAGE, EventBatch, JointTargets, Message, MessageError,
+                                           TargetFlags, decode)
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.robot import MujocoRobot
 
 LOG = logging.getLogger("legged_catch.simrobot")
+
+
+class Endpoint(Protocol):
+    """Where the runner is: over UDP (legged_catch.onboard.transport) or in this process (in_process.py)."""
+
+    def send(self, message: Message) -> None: ...
+
+    def receive(self, timeout_s: float) -> list[bytes]: ...
 
 
 class EventSource(Protocol):
@@ -66,7 +74,7 @@ class EpisodeLog:
 
 
 class LockstepBridge:
-    def __init__(self, robot: MujocoRobot, endpoint: UdpEndpoint, control_dt: float, net: NetRing = NetRing(),
+    def __init__(self, robot: MujocoRobot, endpoint: Endpoint, control_dt: float, net: NetRing = NetRing(),
                  config: BridgeConfig = BridgeConfig()):
         self.robot, self.endpoint, self.net, self.config = robot, endpoint, net, config
         self.decimation = int(round(control_dt / robot.dt))

@@ -10,6 +10,7 @@ passing through the net ring (see net_ring.py).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Callable
 
 import numpy as np
 
@@ -107,7 +108,10 @@ def first_ball_view_us(recording: Recording, offset_us: int) -> int | None:
 
 
 def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.ndarray, sim_config: SimulationConfig,
-              speed_range: tuple[float, float], seed: int, config: TrialConfig = TrialConfig()) -> TrialResult:
+              speed_range: tuple[float, float], seed: int, config: TrialConfig = TrialConfig(),
+              announce: Callable[[Recording, int, np.ndarray], None] | None = None) -> TrialResult:
+    """``announce(recording, offset_us, T_world_base)``, if given, learns each throw before it flies (a
+    sim-only estimator, truth_estimator.py)."""
     rng = np.random.default_rng(seed)
     robot.reset(default_joint_pos, time_s=robot.data.time + config.episode_gap_s)
     settle = bridge.run(config.settle_s)
@@ -118,6 +122,8 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
     bridge.drain()  # the runner's watchdog stance while the events were rendered
     offset_s = robot.data.time
     offset_us = robot.t_us
+    if announce is not None:
+        announce(recording, offset_us, base)
     log = bridge.run(recording.duration_s + config.flight_margin_s, events=RecordedEvents(recording, offset_us),
                      ball=OffsetBall(aimed.throw, offset_s))
     seen_us = first_ball_view_us(recording, offset_us)

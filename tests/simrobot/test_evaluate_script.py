@@ -57,3 +57,15 @@ def test_a_bad_latch_value_is_refused_before_anything_starts(monkeypatch, capsys
     with pytest.raises(SystemExit):
         evaluate.parse_args()
     assert f"argument {flag}" in capsys.readouterr().err
+
+
+def test_the_truth_runner_in_this_process_takes_the_same_latch_flags(monkeypatch):
+    from tests.scripts.conftest import load_script
+
+    evaluate = load_script("evaluate_catch")
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--estimator", "truth", "--stable-latch-within-s", "none"])
+    args = evaluate.parse_args()
+    endpoint, runner, announce = evaluate.in_process_runner(evaluate.TRAINED_POLICY, evaluate.runner_args(args))
+    assert runner.target.config.stable_latch_within_s is None and runner.target.config.commit_time_to_impact_s == 0.3
+    assert announce == runner.estimator.announce and endpoint.runner is runner
+    assert evaluate.runner_stats(runner)["dropped"] == {}
