@@ -25,7 +25,6 @@ target already; off by default, it caught no more (docs/latch.md).
 from __future__ import annotations
 
 import argparse
-
 from dataclasses import dataclass
 
 import numpy as np

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Callable
 
 import torch
 
 from legged_catch.registry import task_registry
+from legged_catch.training.policies import Policy, load_checkpoint_policy, load_onnx_policy
+from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
 
 
 def default_device() -> str:
@@ -30,19 +31,14 @@ def add_checkpoint_args(parser: argparse.ArgumentParser) -> None:
 
 def add_policy_source_args(parser: argparse.ArgumentParser) -> None:
     """Which policy an evaluation runs: a run's checkpoint (legged_gym's flags) or an ONNX file."""
-    from legged_catch.training.runs import LOG_ROOT
-
     add_checkpoint_args(parser)
     parser.add_argument("--log_root", default=str(LOG_ROOT))
     parser.add_argument("--onnx", default=None, help="evaluate this ONNX policy instead of a checkpoint")
 
 
-def evaluation_env_and_policy(args: argparse.Namespace, overrides: dict) -> tuple[object, Callable, str, str]:
+def evaluation_env_and_policy(args: argparse.Namespace, overrides: dict) -> tuple[object, Policy, str, str]:
     """The env of ``args.task`` (config ``overrides``, plus ``--num_envs`` and ``--seed``) and the policy the
     flags name; returns (env, policy, where the policy came from, device)."""
-    from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
-    from legged_catch.training.runs import find_checkpoint, find_run
-
     device = args.device or default_device()
     overrides = {**overrides, "env": {**overrides.get("env", {}), "num_envs": args.num_envs}}
     if args.seed is not None:

@@ -16,6 +16,7 @@ import torch
 from legged_catch.envs.torch_math import quat_rotate
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.training.policies import Policy
+from legged_catch.training.tracking import mean_or_nan
 
 REACH_TIMES_S = (0.25, 0.4, 0.5, 1.0)  # distances are reported this long after the jump
 
@@ -88,14 +89,10 @@ def step_response(env, policy: Policy, offsets_b, settle_s: float = 1.0, hold_s:
         per_offset.append({
             "offset_b_m": offset.tolist(),
             "worlds": int(rows.sum()),
-            "mean_distance_m": {f"{t:g}": _mean(trace[rows, i]) for t, i in at.items()},
-            "within_radius_share": {f"{t:g}": _mean(reached <= t + 1e-9) for t in times_s},
+            "mean_distance_m": {f"{t:g}": mean_or_nan(trace[rows, i]) for t, i in at.items()},
+            "within_radius_share": {f"{t:g}": mean_or_nan(reached <= t + 1e-9) for t in times_s},
             # None: half of the worlds or more never got there within hold_s
             "median_time_to_radius_s": median if np.isfinite(median) else None,
         })
     return {"radius_m": radius_m, "settle_s": settle_s, "hold_s": hold_s, "dropped_worlds": int((~kept).sum()),
             "offsets": per_offset}
-
-
-def _mean(values: np.ndarray) -> float:
-    return float(np.mean(values)) if np.size(values) else float("nan")

@@ -63,17 +63,17 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     by_height = {}
     for name, (lo, hi) in HEIGHT_BINS_M.items():
         inside = (heights >= lo) & (heights < hi)
-        by_height[name] = {"count": int(inside.sum()), "mean_distance_m": _mean(d[inside])}
+        by_height[name] = {"count": int(inside.sum()), "mean_distance_m": mean_or_nan(d[inside])}
     return {
         "num_envs": n, "seconds": steps * env.dt, "delay_s": delay_s, "num_samples": int(d.size),
-        "mean_distance_m": _mean(d),
+        "mean_distance_m": mean_or_nan(d),
         "p95_distance_m": float(np.percentile(d, 95)) if d.size else float("nan"),
         # Where the misses are: targets far above the spawn height are out of the legs' reach.
         "mean_distance_by_target_height_m": by_height,
-        "reach_mean_distance_m": {f"{r:g}": _mean(at[r]) for r in reach_delays_s},
+        "reach_mean_distance_m": {f"{r:g}": mean_or_nan(at[r]) for r in reach_delays_s},
         # How still the base holds a reached target. The camera rides on it, and the frontend's latched
         # impact points were twice as far off behind a policy that swayed twice as much (docs/training.md).
-        "holding_base_ang_speed_rad_s": _mean(torch.cat(holding_ang_speed).cpu().numpy()),
+        "holding_base_ang_speed_rad_s": mean_or_nan(torch.cat(holding_ang_speed).cpu().numpy()),
         "fall_rate": float(fell.float().mean().item()),
         # What touched the ground in each first-episode fall (a fall can involve several bodies), and when.
         "falls_by_body": dict(zip(bodies, falls_by_body.tolist())),
@@ -83,5 +83,6 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
     }
 
 
-def _mean(values: np.ndarray) -> float:
+def mean_or_nan(values: np.ndarray) -> float:
+    """Mean of ``values``; NaN for none (an empty bin prints as nan, not as an error)."""
     return float(values.mean()) if values.size else float("nan")
