@@ -52,7 +52,7 @@ task_registry = TaskRegistry()
 def _register_builtin_tasks() -> None:
     from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg,
                                                   AnymalCCatchCfg, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg,
-                                                  AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg,
+                                                  AnymalCCatchQuickCfg, AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg,
                                                   AnymalCCatchWithinReachCfg)
 
     task_registry.register("anymal_c_catch", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchPPOCfg)
@@ -62,6 +62,7 @@ def _register_builtin_tasks() -> None:
     task_registry.register("anymal_c_catch_cautious", AnymalCCatch, AnymalCCatchCautiousCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_within_reach", AnymalCCatch, AnymalCCatchWithinReachCfg,
                            AnymalCCatchPPOCfg)
+    task_registry.register("anymal_c_catch_quick", AnymalCCatch, AnymalCCatchQuickCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_steady", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchSteadyPPOCfg)
 
 

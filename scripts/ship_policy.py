@@ -68,7 +68,9 @@ def main(argv=None) -> int:
     scalars = load_run_scalars(run)  # includes the runs this one was resumed from
     if scalars:
         plot(scalars, out / "learning_curve.png", f"{args.task}: {run.name}")
-        metrics["training_iterations"] = int(max(scalars["Train/mean_reward"][0])) + 1
+        # every iteration logs its losses; Train/* series start only once an episode has ended
+        last = max((steps[-1] for tag, (steps, _) in scalars.items() if steps and not tag.endswith("/time")), default=-1)
+        metrics["training_iterations"] = int(last) + 1
         if "Train/mean_reward/time" in scalars:  # rsl-rl logs this series against seconds of training
             metrics["training_wall_time_s"] = float(max(scalars["Train/mean_reward/time"][0]))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))

@@ -79,3 +79,13 @@ def test_within_reach_variant_is_the_cautious_one_with_a_15_cm_band():
     assert reach.targets.height_band == 0.15
     assert reach.rewards.scales == cautious.rewards.scales
     assert reach.rewards.termination_penalty == cautious.rewards.termination_penalty == 20.0
+
+
+def test_quick_variant_is_the_within_reach_one_with_a_target_change_every_2_s():
+    from legged_catch.registry import task_registry
+
+    reach, _ = task_registry.make_cfgs("anymal_c_catch_within_reach")
+    quick, _ = task_registry.make_cfgs("anymal_c_catch_quick")
+    assert quick.targets.resample_probability == 0.5 and reach.targets.resample_probability == 0.2
+    assert quick.targets.height_band == reach.targets.height_band == 0.15
+    assert quick.rewards.termination_penalty == reach.rewards.termination_penalty

@@ -1,9 +1,11 @@
 """ANYmal C with a landing net learns to put the net at a target point (paper Sec. IV-B)."""
 
 from legged_catch.envs.anymal_c_catch.config import (AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg, AnymalCCatchCfg,
-                                                     AnymalCCatchFlatCfg, AnymalCCatchPPOCfg, AnymalCCatchSharpCfg,
-                                                     AnymalCCatchSteadyPPOCfg, AnymalCCatchWithinReachCfg)
+                                                     AnymalCCatchFlatCfg, AnymalCCatchPPOCfg, AnymalCCatchQuickCfg,
+                                                     AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg,
+                                                     AnymalCCatchWithinReachCfg)
 from legged_catch.envs.anymal_c_catch.task import AnymalCCatch
 
 __all__ = ["AnymalCCatch", "AnymalCCatchAgileCfg", "AnymalCCatchCautiousCfg", "AnymalCCatchCfg", "AnymalCCatchFlatCfg",
-           "AnymalCCatchPPOCfg", "AnymalCCatchSharpCfg", "AnymalCCatchSteadyPPOCfg", "AnymalCCatchWithinReachCfg"]
+           "AnymalCCatchPPOCfg", "AnymalCCatchQuickCfg", "AnymalCCatchSharpCfg", "AnymalCCatchSteadyPPOCfg",
+           "AnymalCCatchWithinReachCfg"]

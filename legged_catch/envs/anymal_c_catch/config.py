@@ -83,6 +83,13 @@ class AnymalCCatchWithinReachCfg(AnymalCCatchCautiousCfg):
         height_band = 0.15
 
 
+class AnymalCCatchQuickCfg(AnymalCCatchWithinReachCfg):
+    """The within-reach variant with a target change every 2 s on average, not 5: more practice at the
+    sideways jumps that a catch needs within 0.4 s (docs/training.md, reach)."""
+    class targets(AnymalCCatchWithinReachCfg.targets):
+        resample_probability = 0.5
+
+
 class AnymalCCatchPPOCfg(ConfigNode):
     """rsl-rl-lib 5.5.1 OnPolicyRunner settings (legged_gym's ANYmal C PPO values)."""
     seed = 1
