@@ -21,7 +21,7 @@ from pathlib import Path
 from legged_catch import RESOURCES_DIR
 from legged_catch.registry import task_registry
 from legged_catch.training.cli import add_checkpoint_args, default_device
-from legged_catch.training.curves import load_run_scalars, plot
+from legged_catch.training.curves import iterations_trained, load_run_scalars, plot
 from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.policies import actor_policy
 from legged_catch.training.runner import make_runner
@@ -68,9 +68,7 @@ def main(argv=None) -> int:
     scalars = load_run_scalars(run)  # includes the runs this one was resumed from
     if scalars:
         plot(scalars, out / "learning_curve.png", f"{args.task}: {run.name}")
-        # every iteration logs its losses; Train/* series start only once an episode has ended
-        last = max((steps[-1] for tag, (steps, _) in scalars.items() if steps and not tag.endswith("/time")), default=-1)
-        metrics["training_iterations"] = int(last) + 1
+        metrics["training_iterations"] = iterations_trained(scalars)
         if "Train/mean_reward/time" in scalars:  # rsl-rl logs this series against seconds of training
             metrics["training_wall_time_s"] = float(max(scalars["Train/mean_reward/time"][0]))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))

@@ -44,6 +44,13 @@ def load_run_scalars(run_dir: Path) -> dict[str, tuple[list[int], list[float]]]:
     return merged
 
 
+def iterations_trained(scalars: dict[str, tuple[list[int], list[float]]]) -> int:
+    """Iterations that ``load_run_scalars`` covers: every iteration logs its losses, while the Train/*
+    series begin only once an episode has ended (a short fine-tune may end none)."""
+    return 1 + int(max((steps[-1] for tag, (steps, _) in scalars.items() if steps and not tag.endswith("/time")),
+                       default=-1))
+
+
 def plot(scalars: dict, out: Path, title: str) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
     for ax, (tag, label) in zip(axes.flat, PANELS):

@@ -7,7 +7,7 @@ import json
 import onnx
 import torch
 
-from legged_catch.training.curves import load_run_scalars
+from legged_catch.training.curves import iterations_trained, load_run_scalars
 from legged_catch.training.runs import run_lineage
 from tests.scripts.conftest import load_script
 
@@ -41,6 +41,14 @@ def test_resume_continues_iterations_and_optimizer_state(trained_root):
     assert run_lineage(resumed) == [first, resumed]
     steps, _ = load_run_scalars(resumed)["Train/mean_reward"]
     assert steps == [0, 1, 2, 3]
+    assert iterations_trained(load_run_scalars(resumed)) == 4
+
+
+def test_iterations_count_from_any_iteration_series_not_from_the_time_ones():
+    # a short run that ended no episode has losses but no Train/mean_reward; /time series count seconds
+    scalars = {"Loss/value_function": ([1247, 1248, 1249], [0.4, 0.3, 0.2]), "Perf/total_fps/time": ([640], [1.0])}
+    assert iterations_trained(scalars) == 1250
+    assert iterations_trained({}) == 0
 
 
 def test_export_matches_torch_and_embeds_metadata(trained_root, tmp_path, capsys):
