@@ -7,7 +7,8 @@
 Writes into --out: model.pt (the checkpoint), policy.onnx and policy.json (checked against torch
 like export_onnx.py), metrics.json (the tracking evaluation of evaluate_tracking.py on --eval_envs
 envs, plus iterations and training time from the TensorBoard events of the run and of the runs it was
-resumed from) and learning_curve.png.
+resumed from; for a fine-tune of a shipped policy, that policy's record under fine_tuned_from, and the
+training time of both) and learning_curve.png.
 """
 
 from __future__ import annotations
@@ -25,9 +26,27 @@ from legged_catch.training.curves import iterations_trained, load_run_scalars, p
 from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.policies import actor_policy
 from legged_catch.training.runner import make_runner
-from legged_catch.training.runs import LOG_ROOT, SHIPPED_CHECKPOINT, find_checkpoint, find_run
+from legged_catch.training.runs import (LOG_ROOT, SHIPPED_CHECKPOINT, SHIPPED_METRICS, find_checkpoint, find_run,
+                                        shipped_origin)
 from legged_catch.training.tracking import evaluate
 
+
+def training_record(scalars: dict, origin: dict | None) -> dict:
+    """Iterations and seconds of the whole training: a fine-tune adds its own to the shipped policy's.
+
+    ``scalars``: ``load_run_scalars`` of the run; ``origin``: the metrics of the shipped policy it fine-tunes.
+    """
+    record = {}
+    if scalars:
+        record["training_iterations"] = iterations_trained(scalars)  # a fine-tune's iterations continue the count
+    if "Train/mean_reward/time" in scalars:  # rsl-rl logs this series against seconds of training
+        record["training_wall_time_s"] = float(max(scalars["Train/mean_reward/time"][0]))
+    if origin is not None:
+        record["fine_tuned_from"] = {key: origin.get(key) for key in
+                                     ("run", "checkpoint", "task", "training_iterations", "training_wall_time_s")}
+        if "training_wall_time_s" in record and origin.get("training_wall_time_s") is not None:
+            record["training_wall_time_s"] += origin["training_wall_time_s"]
+    return record
 
 
 def main(argv=None) -> int:
@@ -65,13 +84,12 @@ def main(argv=None) -> int:
     metrics.pop("mean_distance_trace_m")
     metrics.update({"task": args.task, "eval_task": eval_task, "checkpoint": ckpt.name, "run": run.name,
                     "device": device, "onnx_max_abs_diff": diff})
+    origin = shipped_origin(run)  # read before --out, which may be that very folder, is overwritten
     scalars = load_run_scalars(run)  # includes the runs this one was resumed from
     if scalars:
         plot(scalars, out / "learning_curve.png", f"{args.task}: {run.name}")
-        metrics["training_iterations"] = iterations_trained(scalars)
-        if "Train/mean_reward/time" in scalars:  # rsl-rl logs this series against seconds of training
-            metrics["training_wall_time_s"] = float(max(scalars["Train/mean_reward/time"][0]))
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    metrics.update(training_record(scalars, origin))
+    (out / SHIPPED_METRICS).write_text(json.dumps(metrics, indent=2))
     reach = ", ".join(f"{v:.3f} m after {d} s" for d, v in metrics["reach_mean_distance_m"].items())
     print(f"mean distance {metrics['mean_distance_m']:.4f} m, p95 {metrics['p95_distance_m']:.4f} m ({reach}), "
           f"fall rate {metrics['fall_rate']:.3f} -> {out}")

@@ -12,6 +12,7 @@ from legged_catch import ROOT_DIR
 LOG_ROOT = ROOT_DIR / "logs"
 _CHECKPOINT = re.compile(r"model_(\d+)\.pt$")
 SHIPPED_CHECKPOINT = "model.pt"  # what ship_policy.py names the checkpoint it packages
+SHIPPED_METRICS = "metrics.json"  # and its evaluation and training record
 RESUMED_FROM = "resumed_from.json"  # written by train.py --resume into the new run folder
 
 
@@ -51,16 +52,32 @@ def find_checkpoint(run_dir: Path, checkpoint: int = -1) -> Path:
 
 
 def record_resume(run_dir: Path, checkpoint: Path) -> None:
-    """Note in a resumed run's folder which run and checkpoint it continues (its curves continue that run's)."""
-    (Path(run_dir) / RESUMED_FROM).write_text(json.dumps({"run": checkpoint.parent.name, "checkpoint": checkpoint.name}))
+    """Note in a resumed run's folder which run and checkpoint it continues (its curves continue that run's).
+
+    The path too: a fine-tune of a shipped policy continues a folder that is not a sibling run.
+    """
+    (Path(run_dir) / RESUMED_FROM).write_text(json.dumps({"run": checkpoint.parent.name, "checkpoint": checkpoint.name,
+                                                          "path": str(checkpoint.parent.resolve())}))
 
 
 def run_lineage(run_dir: Path) -> list[Path]:
-    """``run_dir`` and the runs it was resumed from (sibling folders), oldest first."""
+    """``run_dir`` and the runs it was resumed from (sibling folders, or a shipped policy folder), oldest first."""
     chain = [Path(run_dir)]
     while (link := chain[-1] / RESUMED_FROM).is_file():
-        parent = chain[-1].parent / json.loads(link.read_text())["run"]
+        origin = json.loads(link.read_text())
+        parent = chain[-1].parent / origin["run"]
+        if not parent.is_dir() and "path" in origin:
+            parent = Path(origin["path"])
         if not parent.is_dir() or parent in chain:
             break
         chain.append(parent)
     return chain[::-1]
+
+
+def shipped_origin(run_dir: Path) -> dict | None:
+    """The metrics of the shipped policy that ``run_dir``'s lineage fine-tunes, or None when it starts from scratch.
+
+    A shipped folder keeps no TensorBoard events, so its training iterations and time are known only from there.
+    """
+    metrics = run_lineage(run_dir)[0] / SHIPPED_METRICS
+    return json.loads(metrics.read_text()) if metrics.is_file() else None
