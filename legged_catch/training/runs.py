@@ -65,6 +65,7 @@ def run_lineage(run_dir: Path) -> list[Path]:
     chain = [Path(run_dir)]
     while (link := chain[-1] / RESUMED_FROM).is_file():
         origin = json.loads(link.read_text())
+        # The sibling first: a logs folder copied from another machine keeps its run names, not its paths.
         parent = chain[-1].parent / origin["run"]
         if not parent.is_dir() and "path" in origin:
             parent = Path(origin["path"])
