@@ -110,13 +110,19 @@ def summarise(results: list, paper: float) -> dict:
             "latency_first_view_to_latch_ms_median": float(np.median(latencies)) if latencies else None,
             "missed_answers": sum(r.log.missed_answers for r in results),
             "fell": sum(r.log.fell for r in results),
+            "rehearsal_deviation_deg_max": max((r.rehearsal_deviation_deg for r in results), default=None),
+            "rehearsal_deviation_m_max": max((r.rehearsal_deviation_m for r in results), default=None),
+            "rehearsal_command_gap_rad_max": max((r.rehearsal_command_gap_rad for r in results), default=None),
             "throws_detail": [{"speed": r.speed, "aim_deviation_m": r.aim_deviation_m,
                                "aim_lateral_m": r.aim_offset_yz_m[0], "aim_vertical_m": r.aim_offset_yz_m[1],
                                "caught": r.caught,
                                "crossing_distance_m": r.crossing_distance_m,
                                "first_view_to_latch_ms": r.first_ball_view_to_latch_ms,
                                "latched_target_error_m": r.latched_target_error_m, "fell": r.log.fell,
-                               "started_latched": r.started_latched}
+                               "started_latched": r.started_latched,
+                               "rehearsal_deviation_deg": r.rehearsal_deviation_deg,
+                               "rehearsal_deviation_m": r.rehearsal_deviation_m,
+                               "rehearsal_command_gap_rad": r.rehearsal_command_gap_rad}
                               for r in results]}
 
 
@@ -213,6 +219,10 @@ def main() -> int:
               f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} {row['latched_within_net_radius']:>9} "
               f"{_fmt(row['latched_target_error_m_median'], '{:.2f} m'):>8} "
               f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11} {row['fell']:>4}")
+    print("before the latch the robot retraced its rehearsed path (the events were rendered along it) within "
+          f"{max(row['rehearsal_deviation_deg_max'] for row in bins):.3f} deg and "
+          f"{100 * max(row['rehearsal_deviation_m_max'] for row in bins):.2f} cm; at the latch the runner's answers were "
+          f"within {max(row['rehearsal_command_gap_rad_max'] for row in bins):.3f} rad of the rehearsed targets")
     stats = report["runner"]
     if stats:
         for name, timing in stats["timing"].items():

@@ -1,7 +1,7 @@
 """Scripted motion of the robot's base while it waits for the ball: sway of the body and bob.
 
-Anything with a ``T_world_base(times) -> (N, 4, 4)`` method can drive the simulator (for example
-poses logged from the MuJoCo sim); this module gives the default, a sum of sinusoids.
+Anything with a ``T_world_base(times) -> (N, 4, 4)`` method can drive the simulator; this module
+gives the default, a sum of sinusoids, and ``LoggedEgoMotion`` for poses logged from the MuJoCo sim.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 from legged_catch.eventsim.validation import require_non_negative, require_positive
 
@@ -85,3 +85,29 @@ class ScriptedEgoMotion:
         pose = np.eye(4)
         pose[2, 3] = self.config.base_height
         return pose
+
+
+class LoggedEgoMotion:
+    """Base poses logged at increasing times (e.g. each physics step of the MuJoCo robot), interpolated:
+    positions linearly, rotations by slerp; before the first or after the last sample the pose holds."""
+
+    def __init__(self, times: np.ndarray, T_world_base: np.ndarray):
+        times = np.asarray(times, dtype=float)
+        poses = np.asarray(T_world_base, dtype=float)
+        if times.ndim != 1 or times.size < 2:
+            raise ValueError(f"logged ego motion needs at least 2 sample times (N,), got shape {times.shape}")
+        if poses.shape != (times.size, 4, 4):
+            raise ValueError(f"logged poses must have shape ({times.size}, 4, 4), got {poses.shape}")
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(poses))):
+            raise ValueError("logged ego motion holds NaN or inf")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("logged ego motion times must increase")
+        self._times, self._positions = times, poses[:, :3, 3]
+        self._slerp = Slerp(times, Rotation.from_matrix(poses[:, :3, :3]))
+
+    def T_world_base(self, times: np.ndarray) -> np.ndarray:
+        times = np.clip(np.atleast_1d(np.asarray(times, dtype=float)), self._times[0], self._times[-1])
+        poses = np.tile(np.eye(4), (times.size, 1, 1))
+        poses[:, :3, :3] = self._slerp(times).as_matrix()
+        poses[:, :3, 3] = np.stack([np.interp(times, self._times, axis) for axis in self._positions.T], axis=1)
+        return poses

@@ -4,6 +4,13 @@ Per physics step the bridge sends the camera's events, the IMU and the odometry 
 at every control step it sends the robot state and waits (wall clock, bounded) for the runner's
 joint targets for exactly that state, so a slow frontend slows the simulation instead of
 changing its result. The runner's own step times are reported separately.
+
+A run may replay a rehearsal (catch_trial.py): from the rehearsal's start state, while the runner
+still answers as in the rehearsal (no latch, the same net target), the rehearsal's joint targets are
+applied, so the robot retraces the path its camera's events were rendered for. The runner's own
+answers differ from them only through its memory of its previous action, which the rewind left at
+the rehearsal's end; that memory fades (the gap halves at each step, under 0.01 rad after about ten
+steps), and the gap at the last retraced step is logged (``replay_gap_rad``).
 """
 
 from __future__ import annotations
@@ -71,6 +78,11 @@ class EpisodeLog:
     fell: bool = False
     control_steps: int = 0
     net_targets_b: list[np.ndarray] = field(default_factory=list)
+    base_t_s: list[float] = field(default_factory=list)  # after each physics step
+    base_poses: list[np.ndarray] = field(default_factory=list)  # T_world_base (4, 4) at those times
+    applied_targets: list[np.ndarray] = field(default_factory=list)  # joint targets set at each control step
+    replayed_steps: int = 0  # control steps that applied the rehearsal's targets
+    replay_gap_rad: float = 0.0  # max |runner's answer - rehearsal's target| at the last of those steps
 
 
 class LockstepBridge:
@@ -81,11 +93,14 @@ class LockstepBridge:
         if self.decimation < 1 or abs(self.decimation * robot.dt - control_dt) > 1e-9:
             raise ValueError(f"control_dt {control_dt} is not a multiple of the physics step {robot.dt}")
         self._last_sent_event_us = -1
+        self._rehearsal: EpisodeLog | None = None
 
     def run(self, duration_s: float, events: EventSource = NoEvents(), ball: Ball | None = None,
-            log: EpisodeLog | None = None) -> EpisodeLog:
-        """Simulate ``duration_s`` in lock-step (stops early once the ball is past the net)."""
+            log: EpisodeLog | None = None, rehearsal: EpisodeLog | None = None) -> EpisodeLog:
+        """Simulate ``duration_s`` in lock-step (stops early once the ball is past the net); ``rehearsal``:
+        the log of a run from this same robot state, to retrace while the runner answers as it did."""
         log = log or EpisodeLog()
+        self._rehearsal = rehearsal
         end_us = self.robot.t_us + int(duration_s * 1e6)
         stop_us = end_us
         while self.robot.t_us < min(end_us, stop_us):
@@ -101,6 +116,8 @@ class LockstepBridge:
         t_before, T_before = self.robot.data.time, self.robot.T_world_base
         self.robot.step()
         t_us = self.robot.t_us
+        log.base_t_s.append(self.robot.data.time)
+        log.base_poses.append(self.robot.T_world_base)
         self._send_events(events, t_us)
         self.endpoint.send(self.robot.imu())
         self.endpoint.send(self.robot.pose())
@@ -123,17 +140,40 @@ class LockstepBridge:
         state = self.robot.state()
         self.endpoint.send(state)
         answer = self._await_answer(state.t_us, log)
+        step = log.control_steps
         log.control_steps += 1
+        replayed = self._rehearsed_targets(step, answer, log)
+        if replayed is not None:
+            self.robot.targets = replayed
+        elif answer is not None:
+            self.robot.targets = answer.joint_pos_target.astype(np.float64)
+        log.applied_targets.append(self.robot.targets.copy())
         if answer is None:
             log.missed_answers += 1  # a real drive keeps its last target
             return
-        self.robot.targets = answer.joint_pos_target.astype(np.float64)
         log.net_targets_b.append(answer.net_target_b)
         log.last_flags = answer.flags
         if answer.flags & TargetFlags.HOLDING_STANCE:
             log.held_stance_steps += 1
         if answer.flags & TargetFlags.TARGET_LATCHED and log.latch_t_us is None:
             log.latch_t_us, log.latched_target_b = state.t_us, answer.net_target_b
+
+    def _rehearsed_targets(self, step: int, answer: JointTargets | None, log: EpisodeLog) -> np.ndarray | None:
+        """The rehearsal's targets for this control step while the runner still answers as in the rehearsal."""
+        rehearsal = self._rehearsal
+        # (a rehearsal that missed answers has no net target for some steps: it is not replayed)
+        if rehearsal is None or rehearsal.missed_answers or step >= len(rehearsal.applied_targets):
+            self._rehearsal = None
+            return None
+        if answer is not None and (answer.flags & TargetFlags.TARGET_LATCHED
+                                   or not np.allclose(answer.net_target_b, rehearsal.net_targets_b[step], atol=1e-6)):
+            self._rehearsal = None  # the runner acts on the ball now: from here on its answers drive
+            return None
+        target = rehearsal.applied_targets[step]
+        if answer is not None:
+            log.replay_gap_rad = float(np.abs(answer.joint_pos_target - target).max())
+        log.replayed_steps += 1
+        return target.copy()
 
     def _await_answer(self, t_us: int, log: EpisodeLog) -> JointTargets | None:
         deadline = time.monotonic() + self.config.answer_timeout_s

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -35,6 +37,19 @@ def _quat_of_matrix(rotation: np.ndarray) -> np.ndarray:
     quat = np.empty(4)
     mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation).reshape(-1))
     return quat
+
+
+@dataclass(frozen=True)
+class RobotSnapshot:
+    """Everything that decides the robot's next steps: MuJoCo's integration state, the drive's targets and
+    the actuator model's memory (a copy)."""
+
+    physics: np.ndarray
+    targets: np.ndarray
+    actuator: Actuator
+
+
+_INTEGRATION_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 class MujocoRobot:
@@ -94,6 +109,20 @@ class MujocoRobot:
         self.data.qpos[self.qpos_idx] = joint_pos
         self.targets = np.asarray(joint_pos, dtype=np.float64).copy()
         self.actuator.reset(torch.arange(1))
+        mujoco.mj_forward(self.model, self.data)
+
+    def snapshot(self) -> RobotSnapshot:
+        physics = np.empty(mujoco.mj_stateSize(self.model, _INTEGRATION_STATE))
+        mujoco.mj_getState(self.model, self.data, physics, _INTEGRATION_STATE)
+        return RobotSnapshot(physics, self.targets.copy(), copy.deepcopy(self.actuator))
+
+    def restore(self, snapshot: RobotSnapshot, time_s: float) -> None:
+        """Put the robot back into ``snapshot``'s state, with the clock at ``time_s`` (the dynamics do not
+        depend on the time, and the clock must not run back for the runner's streams)."""
+        mujoco.mj_setState(self.model, self.data, snapshot.physics, _INTEGRATION_STATE)
+        self.data.time = time_s
+        self.targets = snapshot.targets.copy()
+        self.actuator = copy.deepcopy(snapshot.actuator)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self) -> None:

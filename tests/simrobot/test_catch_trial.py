@@ -43,5 +43,7 @@ def test_one_throw_end_to_end(tmp_path):
     assert runner.received["EventBatch"] > 0 and runner.timing["frontend_update"].count > 0
     assert runner.drops.total == 0 and not result.started_latched
     assert all(np.all(np.isfinite(target)) for target in log.net_targets_b)
+    # Until the latch the robot retraced the rehearsal its events were rendered for.
+    assert log.replayed_steps > 0 and result.rehearsal_deviation_deg < 1e-9 and result.rehearsal_deviation_m < 1e-9
     # The standing robot's net does not move: the ball crosses where it was aimed.
     assert abs(log.crossing_distance_m - result.aim_deviation_m) < 0.05
