@@ -219,10 +219,14 @@ def main() -> int:
               f"{row['paper_success_rate']:>6.0%} {row['latched']:>7} {row['latched_within_net_radius']:>9} "
               f"{_fmt(row['latched_target_error_m_median'], '{:.2f} m'):>8} "
               f"{_fmt(row['latency_first_view_to_latch_ms_median'], '{:.0f} ms'):>11} {row['fell']:>4}")
+    strayed_deg = max(row['rehearsal_deviation_deg_max'] for row in bins)
     print("before the latch the robot retraced its rehearsed path (the events were rendered along it) within "
-          f"{max(row['rehearsal_deviation_deg_max'] for row in bins):.3f} deg and "
-          f"{100 * max(row['rehearsal_deviation_m_max'] for row in bins):.2f} cm; at the latch the runner's answers were "
-          f"within {max(row['rehearsal_command_gap_rad_max'] for row in bins):.3f} rad of the rehearsed targets")
+          f"{strayed_deg:.3f} deg and {100 * max(row['rehearsal_deviation_m_max'] for row in bins):.2f} cm; at the latch "
+          f"the runner's answers were within {max(row['rehearsal_command_gap_rad_max'] for row in bins):.3f} rad of "
+          "the rehearsed targets")
+    if strayed_deg > 0.1:
+        print("WARNING: the robot moved before the latch (e.g. --preview-before-latch), so from then on the events "
+              "were not those of its camera's path: perception in those throws is not judged fairly")
     stats = report["runner"]
     if stats:
         for name, timing in stats["timing"].items():

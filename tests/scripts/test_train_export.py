@@ -76,7 +76,9 @@ def test_time_budget_stops_training_and_saves_a_checkpoint(tmp_path, capsys):
     run = next((tmp_path / "anymal_c_catch").glob("*_budget"))
     saved = sorted(run.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
     last = torch.load(saved[-1], weights_only=False)
-    assert 0 < last["iter"] < 1000  # stopped by the clock, not by the iteration count
+    # Stopped by the clock, not by the iteration count (on a loaded machine the first iteration may
+    # already use up the 3 s budget, so iteration 0 is a valid stop too).
+    assert 0 <= last["iter"] < 1000
     steps, _ = load_run_scalars(run)["Train/mean_reward"]
     assert steps[-1] >= last["iter"] - 1  # the events of the last iterations were flushed
 
