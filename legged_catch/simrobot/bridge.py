@@ -115,15 +115,14 @@ class LockstepBridge:
     def _physics_step(self, events: EventSource, ball: Ball | None, log: EpisodeLog) -> None:
         t_before, T_before = self.robot.data.time, self.robot.T_world_base
         self.robot.step()
-        t_us = self.robot.t_us
-        log.base_t_s.append(self.robot.data.time)
-        log.base_poses.append(self.robot.T_world_base)
+        t_us, t_after, T_after = self.robot.t_us, self.robot.data.time, self.robot.T_world_base
+        log.base_t_s.append(t_after)
+        log.base_poses.append(T_after)
         self._send_events(events, t_us)
         self.endpoint.send(self.robot.imu())
         self.endpoint.send(self.robot.pose())
         if ball is not None and log.crossing_t_us is None:
-            distance = self.net.crossing(ball.position(t_before), T_before, ball.position(self.robot.data.time),
-                                         self.robot.T_world_base)
+            distance = self.net.crossing(ball.position(t_before), T_before, ball.position(t_after), T_after)
             if distance is not None:
                 log.crossing_t_us, log.crossing_distance_m = t_us, distance
                 log.caught = distance < self.net.radius
