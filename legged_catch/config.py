@@ -42,6 +42,33 @@ class ConfigNode:
                 setattr(self, key, _checked(where, old, new))
         return self
 
+    def assign(self, dotted: str, value: Any, path: str = "") -> "ConfigNode":
+        """Set one value by its dotted path (``rewards.scales.catch_bonus``), for command-line variants.
+
+        A path into a dict entry sets that entry and keeps the others; unknown config keys and wrong
+        types are refused as in ``update``."""
+        head, _, rest = dotted.partition(".")
+        where = f"{path}.{head}" if path else head
+        if head not in self.keys():
+            raise KeyError(f"unknown config key {where!r}; valid keys here: {sorted(self.keys())}")
+        old = getattr(self, head)
+        if rest and isinstance(old, ConfigNode):
+            old.assign(rest, value, where)
+            return self
+        if rest and isinstance(old, dict):
+            new = copy.deepcopy(old)
+            node = new
+            *parents, leaf = rest.split(".")
+            for part in parents:
+                if not isinstance(node.get(part), dict):
+                    raise KeyError(f"config key {where}.{rest} does not name an entry of a dict")
+                node = node[part]
+            node[leaf] = value
+            value = new
+        elif rest:
+            raise KeyError(f"config key {where!r} is a {type(old).__name__}; it has no {rest!r}")
+        return self.update({head: value}, path)
+
     def to_dict(self) -> dict[str, Any]:
         return {k: (v.to_dict() if isinstance(v, ConfigNode) else copy.deepcopy(v)) for k, v in vars(self).items()
                 if not k.startswith("_")}

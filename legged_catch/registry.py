@@ -50,7 +50,7 @@ task_registry = TaskRegistry()
 
 
 def _register_builtin_tasks() -> None:
-    from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg,
+    from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchThrows, AnymalCCatchThrowsCfg, AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg,
                                                   AnymalCCatchCfg, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg,
                                                   AnymalCCatchQuickCfg, AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg,
                                                   AnymalCCatchWithinReachCfg)
@@ -64,6 +64,7 @@ def _register_builtin_tasks() -> None:
                            AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_quick", AnymalCCatch, AnymalCCatchQuickCfg, AnymalCCatchPPOCfg)
     task_registry.register("anymal_c_catch_steady", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchSteadyPPOCfg)
+    task_registry.register("anymal_c_catch_throws", AnymalCCatchThrows, AnymalCCatchThrowsCfg, AnymalCCatchPPOCfg)
 
 
 _register_builtin_tasks()

@@ -40,6 +40,9 @@ def main(argv=None) -> int:
     p.add_argument("--height", type=float, nargs="+", default=[0.0], help="upward offsets of the jumps (m)")
     p.add_argument("--settle", type=float, default=1.0, help="seconds on the net's own position first")
     p.add_argument("--hold", type=float, default=1.0, help="seconds after the jump")
+    p.add_argument("--time_to_impact", type=float, default=0.15,
+                   help="the jump is announced as an impact this many seconds ahead, to policies that observe the "
+                        "time to impact (default 0.15: the shortest anymal_c_catch_throws trains, i.e. go now)")
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
     offsets = offsets_from(args.lateral, args.height)
@@ -47,10 +50,13 @@ def main(argv=None) -> int:
         p.error(f"--num_envs {args.num_envs} is fewer than the {len(offsets)} offsets")
     if args.hold < max(REACH_TIMES_S):
         p.error(f"--hold must be at least {max(REACH_TIMES_S)} s, got {args.hold}")
+    if not args.time_to_impact >= 0:
+        p.error(f"--time_to_impact must be >= 0 s, got {args.time_to_impact}")
     env, policy, source, device = evaluation_env_and_policy(args, {"domain_rand": {"push_robots": False}})
-    result = step_response(env, policy, offsets, args.settle, args.hold)
+    result = step_response(env, policy, offsets, args.settle, args.hold, time_to_impact_s=args.time_to_impact)
     result.update({"policy": source, "device": device, "task": args.task, "num_envs": args.num_envs})
-    print(f"\npolicy {source} on {device}, {args.task}, {args.num_envs} envs; "
+    print(f"\npolicy {source} on {device}, {args.task}, {args.num_envs} envs, impact announced "
+          f"{args.time_to_impact:g} s ahead; "
           f"{result['dropped_worlds']} worlds fell or restarted and are left out")
     times = [f"{t:g}" for t in REACH_TIMES_S]
     print(f"{'lateral':>8} {'up':>5} {'worlds':>6}" + "".join(f" {'d@' + t + 's':>8}" for t in times)

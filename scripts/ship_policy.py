@@ -25,10 +25,17 @@ from legged_catch.training.cli import add_checkpoint_args, default_device
 from legged_catch.training.curves import iterations_trained, load_run_scalars, plot
 from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.policies import actor_policy
+from legged_catch.training.reach import step_response
 from legged_catch.training.runner import make_runner
 from legged_catch.training.runs import (LOG_ROOT, SHIPPED_CHECKPOINT, SHIPPED_METRICS, find_checkpoint, find_run,
                                         shipped_origin)
 from legged_catch.training.tracking import evaluate
+
+
+# The jumps a catch needs (issue 19): 0.5 and 0.6 m to either side, 0.1 m up and 0.2 m down, announced as an
+# impact 0.15 s ahead (the shortest the throws task trains: as fast as it can) to policies that observe it.
+REACH_OFFSETS_B = [(0.0, y, 0.0) for y in (0.5, -0.5, 0.6, -0.6)] + [(0.0, 0.0, 0.1), (0.0, 0.0, -0.2)]
+REACH_TIME_TO_IMPACT_S = 0.15
 
 
 def training_record(scalars: dict, origin: dict | None) -> dict:
@@ -53,13 +60,16 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="anymal_c_catch", choices=task_registry.names(), help="task the run trained on")
     p.add_argument("--eval_task", default=None, choices=task_registry.names(),
-                   help="task whose targets the tracking evaluation draws (default: --task); the same observations")
+                   help="task whose targets the tracking evaluation draws (default: --task), observed as --task does")
     add_checkpoint_args(p)
     p.add_argument("--log_root", default=str(LOG_ROOT))
     p.add_argument("--out", default=str(RESOURCES_DIR / "policies" / "anymal_c_catch"))
     p.add_argument("--device", default=None)
-    p.add_argument("--eval_envs", type=int, default=1024, help="worlds for the tracking evaluation")
+    p.add_argument("--eval_envs", type=int, default=1024,
+                   help=f"worlds for the tracking and reach evaluations (at least {len(REACH_OFFSETS_B)})")
     args = p.parse_args(argv)
+    if args.eval_envs < len(REACH_OFFSETS_B):
+        p.error(f"--eval_envs must be at least {len(REACH_OFFSETS_B)}, one world per reach jump; got {args.eval_envs}")
     device = args.device or default_device()
     run = find_run(args.task, args.load_run, root=Path(args.log_root))
     ckpt = find_checkpoint(run, args.checkpoint)
@@ -67,9 +77,11 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
 
     eval_task = args.eval_task or args.task
-    _, runner_cfg = task_registry.make_cfgs(args.task)
+    train_cfg, runner_cfg = task_registry.make_cfgs(args.task)
+    # The eval task's targets, observed as the policy was trained to observe them.
     env_cfg, _ = task_registry.make_cfgs(eval_task, {"env": {"num_envs": args.eval_envs},
-                                                     "domain_rand": {"push_robots": False}})
+                                                     "domain_rand": {"push_robots": False},
+                                                     "observations": {"policy": train_cfg.observations.policy}})
     env = task_registry.make_env(eval_task, env_cfg, device)
     runner = make_runner(env, runner_cfg, None, device)
     runner.load(str(ckpt), map_location=device)
@@ -80,8 +92,10 @@ def main(argv=None) -> int:
         print("error: ONNX output differs from torch beyond tolerance", file=sys.stderr)
         return 1
 
-    metrics = evaluate(env, actor_policy(runner, device))
+    policy = actor_policy(runner, device)
+    metrics = evaluate(env, policy)
     metrics.pop("mean_distance_trace_m")
+    metrics["reach"] = step_response(env, policy, REACH_OFFSETS_B, time_to_impact_s=REACH_TIME_TO_IMPACT_S)
     metrics.update({"task": args.task, "eval_task": eval_task, "checkpoint": ckpt.name, "run": run.name,
                     "device": device, "onnx_max_abs_diff": diff})
     origin = shipped_origin(run)  # read before --out, which may be that very folder, is overwritten
@@ -93,6 +107,10 @@ def main(argv=None) -> int:
     reach = ", ".join(f"{v:.3f} m after {d} s" for d, v in metrics["reach_mean_distance_m"].items())
     print(f"mean distance {metrics['mean_distance_m']:.4f} m, p95 {metrics['p95_distance_m']:.4f} m ({reach}), "
           f"fall rate {metrics['fall_rate']:.3f} -> {out}")
+    for row in metrics["reach"]["offsets"]:
+        median = row["median_time_to_radius_s"]
+        print(f"reach {row['offset_b_m']}: median time to {metrics['reach']['radius_m']:g} m "
+              f"{'never' if median is None else f'{median:.2f} s'} ({row['worlds']} worlds)")
     return 0
 
 

@@ -5,6 +5,7 @@
     python scripts/train.py --task anymal_c_catch --num_envs 4096 --max_iterations 300 --headless
     python scripts/train.py --resume --load_run -1           # continue the newest run
     python scripts/train.py --max_minutes 10                 # stop after 10 minutes of training
+    python scripts/train.py --cfg rewards.scales.catch_bonus=6 --cfg throws.hold_s=[0.2,0.6]   # a variant
     torchrun --nproc_per_node=2 scripts/train.py --num_envs 4096   # 2 GPUs, 4096 envs each
 
 Logs, TensorBoard events, the resolved configs and checkpoints go to logs/<task>/<time>_<run>/
@@ -25,7 +26,7 @@ from pathlib import Path
 import torch
 
 from legged_catch.registry import task_registry
-from legged_catch.training.cli import add_checkpoint_args, add_task_args, default_device
+from legged_catch.training.cli import add_checkpoint_args, add_task_args, cfg_assignment, default_device
 from legged_catch.training.runner import ProcessGroup, Runner, make_runner
 from legged_catch.training.runs import find_checkpoint, find_run, new_run_dir, record_resume
 
@@ -45,9 +46,18 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--save_interval", type=int, default=None, help="checkpoint every N iterations")
     p.add_argument("--max_minutes", type=float, default=None,
                    help="stop after this many minutes of training (compile excluded), saving a checkpoint")
+    p.add_argument("--cfg", type=cfg_assignment, action="append", default=[], metavar="KEY.PATH=JSON",
+                   help="override one env config value, e.g. rewards.scales.catch_bonus=6 (repeatable; "
+                        "recorded in the run's env_cfg.json)")
     args = p.parse_args(argv)
     if args.max_minutes is not None and args.max_minutes <= 0:
         p.error(f"--max_minutes must be > 0, got {args.max_minutes}")
+    env_cfg, _ = task_registry.make_cfgs(args.task)
+    for key, value in args.cfg:
+        try:
+            env_cfg.assign(key, value)
+        except (KeyError, TypeError) as err:
+            p.error(f"--cfg {key}: {err.args[0]}")
     return args
 
 
@@ -72,6 +82,8 @@ def train(args: argparse.Namespace) -> Runner:
                              else default_device())
     on_cpu = device == "cpu"
     env_cfg, runner_cfg = task_registry.make_cfgs(args.task)
+    for key, value in args.cfg:
+        env_cfg.assign(key, value)
     env_cfg.env.num_envs = args.num_envs or (CPU_DEFAULT_ENVS if on_cpu else env_cfg.env.num_envs)
     small_default = on_cpu and not args.num_envs
     iterations = args.max_iterations or (CPU_DEFAULT_ITERATIONS if small_default else runner_cfg.max_iterations)

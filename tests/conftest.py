@@ -39,3 +39,11 @@ def fresh_flat_env(flat_env):
     flat_env._refresh_state()
     flat_env.obs = flat_env._compute_observations()
     return flat_env
+
+
+@pytest.fixture(scope="session")
+def throws_env():
+    """The repeated-throws task (anymal_c_catch_throws) with 8 quiet worlds on flat ground."""
+    from legged_catch import make_env
+
+    return make_env("anymal_c_catch_throws", 8, "cpu", **quiet_overrides())

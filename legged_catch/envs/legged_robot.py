@@ -120,7 +120,9 @@ class LeggedRobot(VecEnv):
         def term(name: str, noisy: bool) -> ObsTerm:
             size = OBSERVATIONS[name](self).shape[1]
             noise = nz.scales.get(name, 0.0) * nz.noise_level if noisy else 0.0
-            return ObsTerm(name, size, float(o.scales.get(name, 1.0)), float(noise), o.offsets.get(name))
+            bounds = o.clips.get(name)
+            return ObsTerm(name, size, float(o.scales.get(name, 1.0)), float(noise), o.offsets.get(name),
+                           None if bounds is None else (float(bounds[0]), float(bounds[1])))
         clip = self.cfg.env.clip_observations
         policy = ObservationGroup([term(t, nz.add_noise) for t in o.policy], nz.add_noise, clip)
         critic = ObservationGroup([term(t, False) for t in o.policy + o.critic_extra], False, clip)

@@ -51,6 +51,7 @@ class LeggedRobotCfg(ConfigNode):
         critic_extra: list = ["friction", "added_mass", "foot_contacts"]  # privileged, appended to policy terms
         scales: dict = {"base_lin_vel": 2.0, "base_ang_vel": 0.25, "dof_pos": 1.0, "dof_vel": 0.05}
         offsets: dict = {"dof_pos": "default_joint_pos"}
+        clips: dict = {}  # term name -> [low, high] in raw units, applied before noise and scale
 
     class noise(ConfigNode):
         add_noise = True

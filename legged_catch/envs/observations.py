@@ -24,10 +24,12 @@ observation = OBSERVATIONS.register
 
 @dataclass(frozen=True)
 class ObsTerm:
-    """One slice of an observation vector: value = clip((term + U(-noise, noise)) * scale).
+    """One slice of an observation vector: value = clip((range_clip(term) + U(-noise, noise)) * scale).
 
     ``offset`` names the reference the term function already subtracts (e.g. dof_pos is q minus the
     nominal joint positions), so that the robot side can rebuild the same value from raw readings.
+    ``clip`` bounds the raw value first: a term may be unbounded by nature (the time to an impact is
+    infinite while no ball flies) and the policy sees the bound instead; the runner applies the same.
     """
 
     name: str
@@ -35,6 +37,7 @@ class ObsTerm:
     scale: float
     noise: float           # half-width of uniform noise, in raw units (legged_gym convention)
     offset: str | None = None  # name of a reference subtracted first (e.g. "default_joint_pos")
+    clip: tuple[float, float] | None = None  # raw-unit range, applied before noise and scale
 
 
 class ObservationGroup:
@@ -52,6 +55,8 @@ class ObservationGroup:
             raw = OBSERVATIONS[term.name](env)
             if raw.shape[1] != term.size:
                 raise RuntimeError(f"observation {term.name!r} has size {raw.shape[1]}, layout says {term.size}")
+            if term.clip is not None:
+                raw = raw.clamp(*term.clip)
             if self.noisy and term.noise > 0:
                 u = torch.rand(raw.shape, device=raw.device, dtype=raw.dtype, generator=env.gen)
                 raw = raw + (2.0 * u - 1.0) * term.noise
@@ -59,7 +64,14 @@ class ObservationGroup:
         return torch.cat(parts, dim=1).clamp(-self.clip, self.clip)
 
     def layout(self) -> list[dict]:
-        return [asdict(t) for t in self.terms]
+        """The terms as plain data; ``clip`` only where a term has one, so older layouts read the same."""
+        rows = [asdict(t) for t in self.terms]
+        for row in rows:
+            if row["clip"] is None:
+                del row["clip"]
+            else:
+                row["clip"] = list(row["clip"])
+        return rows
 
 
 # -- terms shared by legged tasks -------------------------------------------------------------

@@ -25,6 +25,7 @@ target already; off by default, it caught no more (docs/latch.md).
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +77,7 @@ class NetTargetSelector:
         self.config = config
         self.latched_world: np.ndarray | None = None
         self.latch_t_us: int | None = None
+        self.latched_impact_t_us: int | None = None
         self.release_t_us: int | None = None
         self.stable_updates = 0
         self.preview_world: np.ndarray | None = None
@@ -143,11 +145,12 @@ class NetTargetSelector:
 
     def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
         self.latched_world, self.latch_t_us, self.preview_world = point_world, t_us, None
+        self.latched_impact_t_us = impact_t_us
         self.release_t_us = self._release_time(impact_t_us)
         self.latch_count += 1
 
     def _refine(self, point_world: np.ndarray, impact_t_us: int) -> None:
-        self.latched_world = point_world
+        self.latched_world, self.latched_impact_t_us = point_world, impact_t_us
         self.release_t_us = self._release_time(impact_t_us)
         self.refine_count += 1
 
@@ -164,9 +167,21 @@ class NetTargetSelector:
             return self.net_offset_b.copy()
         return to_frame(transform_world_base, point_world)
 
+    def time_to_impact_s(self, t_us: int) -> float:
+        """Seconds until the impact at the point ``target_b`` gives (0 once it is due); inf while the
+        target is the nominal net, i.e. no ball: what policies that observe the time to impact trained on."""
+        self._release_if_due(t_us)
+        if self.latched_world is not None:
+            impact_t_us = self.latched_impact_t_us
+        elif self.preview_world is not None and self._candidate is not None:
+            impact_t_us = self._candidate[1]
+        else:
+            return math.inf
+        return max(impact_t_us - t_us, 0) / 1e6
+
     def _release_if_due(self, t_us: int) -> None:
         if self.release_t_us is not None and t_us >= self.release_t_us:
-            self.latched_world, self.release_t_us = None, None
+            self.latched_world, self.release_t_us, self.latched_impact_t_us = None, None, None
             self._forget_estimates()
             self.release_count += 1
 

@@ -18,7 +18,10 @@ class ObservationError(ValueError):
 
 
 class ObservationBuilder:
-    """obs[term slice] = clip((value - offset) * scale, +-clip_observations), float32 (1, obs_size)."""
+    """obs[term slice] = clip((clip_term(value) - offset) * scale, +-clip_observations), float32 (1, obs_size).
+
+    A term with a ``clip`` range takes an infinite value (e.g. no ball: time to impact inf) as its bound;
+    NaN is refused whatever the term."""
 
     def __init__(self, metadata: PolicyMetadata):
         self.metadata = metadata
@@ -34,6 +37,8 @@ class ObservationBuilder:
             value = np.asarray(values[term.name], dtype=np.float64).reshape(-1)
             if value.size != term.size:
                 raise ObservationError(f"observation term {term.name!r} has {value.size} values, expected {term.size}")
+            if term.clip is not None:
+                value = np.clip(value, *term.clip)  # NaN stays NaN and is refused below
             if not np.all(np.isfinite(value)):
                 raise ObservationError(f"observation term {term.name!r} is not finite: {value.tolist()}")
             parts.append((value - self._offsets[term.offset]) * term.scale)

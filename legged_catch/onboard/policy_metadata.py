@@ -9,7 +9,8 @@ Schema (``format_version`` 1)::
 
     {"format_version": 1, "task": str,
      "observation": [{"name": str, "size": int, "scale": float,
-                      "offset": "default_joint_pos" | null, "noise": float}, ...],   # in order
+                      "offset": "default_joint_pos" | null, "noise": float,
+                      "clip": [low, high]  (optional: raw-unit range applied first)}, ...],   # in order
      "joint_names": [str x 12], "default_joint_pos": [float x 12],
      "action_scale": float, "control_dt": float,
      "joint_pos_limits": {"lower": [float x 12], "upper": [float x 12]},
@@ -51,17 +52,24 @@ class PolicyMetadataError(ValueError):
 
 @dataclass(frozen=True)
 class ObservationTerm:
-    """One named slice of the policy input: obs = (value - offset) * scale."""
+    """One named slice of the policy input: obs = (clip(value) - offset) * scale.
+
+    ``clip`` bounds a raw value that may be unbounded by nature: the time to impact is infinite while
+    no ball flies, and the policy was trained to see the upper bound then.
+    """
 
     name: str
     size: int
     scale: float = 1.0
     offset: str | None = None
     noise: float = 0.0
+    clip: tuple[float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "size": self.size, "scale": self.scale, "offset": self.offset,
-                "noise": self.noise}
+        data = {"name": self.name, "size": self.size, "scale": self.scale, "offset": self.offset, "noise": self.noise}
+        if self.clip is not None:
+            data["clip"] = list(self.clip)
+        return data
 
 
 # The paper's 48-dim observation, in order (Sec. IV), with legged_gym's scales.
@@ -163,8 +171,10 @@ def _parse_term(index: int, data: Any) -> ObservationTerm:
         raise PolicyMetadataError(f"{what}.name must be a non-empty string, got {name!r}")
     if isinstance(size, bool) or not isinstance(size, int):
         raise PolicyMetadataError(f"{what}.size must be an integer, got {size!r}")
+    clip = data.get("clip")
     return ObservationTerm(name=name, size=size, scale=_number(_require(data, "scale"), f"{what}.scale"),
-                           offset=_require(data, "offset"), noise=_number(data.get("noise", 0.0), f"{what}.noise"))
+                           offset=_require(data, "offset"), noise=_number(data.get("noise", 0.0), f"{what}.noise"),
+                           clip=None if clip is None else _vector(clip, 2, f"{what}.clip"))
 
 
 def _parse(data: Any) -> PolicyMetadata:
@@ -213,6 +223,9 @@ def _validate(meta: PolicyMetadata) -> None:
         if term.offset not in _KNOWN_OFFSETS:
             raise PolicyMetadataError(f"observation term {term.name!r} has unknown offset {term.offset!r}; "
                                       f"known: {list(_KNOWN_OFFSETS)}")
+        if term.clip is not None and not (len(term.clip) == 2 and term.clip[0] < term.clip[1]):
+            raise PolicyMetadataError(f"observation term {term.name!r} has clip {list(term.clip)}, "
+                                      f"expected [low, high] with low < high")
         if term.offset == OFFSET_DEFAULT_JOINT_POS and term.size != meta.num_joints:
             raise PolicyMetadataError(f"observation term {term.name!r} is offset by default_joint_pos but has "
                                       f"size {term.size}, not {meta.num_joints}")

@@ -75,17 +75,28 @@ _US = 1_000_000
 _TICK_TOLERANCE = 0.1  # a state this fraction of a period early still gets its policy step
 
 
-# Where each observation term comes from: (robot state, net target in base, previous action) -> value.
-TermSource = Callable[[RobotState, np.ndarray, np.ndarray], np.ndarray]
+@dataclass(frozen=True)
+class PolicyInputs:
+    """What one policy step knows: the robot's state, the net target and its impact time, the last action."""
+
+    state: RobotState
+    net_target_b: np.ndarray
+    time_to_impact_s: float  # inf while no ball is latched
+    previous_action: np.ndarray
+
+
+# Where each observation term comes from.
+TermSource = Callable[[PolicyInputs], np.ndarray]
 TERM_SOURCES: dict[str, TermSource] = {
-    "impact_point_b": lambda state, net_target_b, previous_action: net_target_b,
-    "projected_gravity": lambda state, net_target_b, previous_action: projected_gravity(state.quat_world_base),
-    "base_lin_vel": lambda state, net_target_b, previous_action: state.base_lin_vel_b,
-    "base_ang_vel": lambda state, net_target_b, previous_action: state.base_ang_vel_b,
-    "dof_pos": lambda state, net_target_b, previous_action: state.joint_pos,
-    "dof_vel": lambda state, net_target_b, previous_action: state.joint_vel,
+    "impact_point_b": lambda inputs: inputs.net_target_b,
+    "time_to_impact": lambda inputs: np.array([inputs.time_to_impact_s]),
+    "projected_gravity": lambda inputs: projected_gravity(inputs.state.quat_world_base),
+    "base_lin_vel": lambda inputs: inputs.state.base_lin_vel_b,
+    "base_ang_vel": lambda inputs: inputs.state.base_ang_vel_b,
+    "dof_pos": lambda inputs: inputs.state.joint_pos,
+    "dof_vel": lambda inputs: inputs.state.joint_vel,
     # legged_gym keeps the previous action after clip_actions, before action_scale.
-    "actions": lambda state, net_target_b, previous_action: previous_action,
+    "actions": lambda inputs: inputs.previous_action,
 }
 
 
@@ -242,10 +253,10 @@ class OnboardRunner:
         if pose_age_us is None or pose_age_us > self.config.pose_timeout_s * _US:
             return self.hold_stance(state.t_us, "pose_stale")
         net_target_b = self.target.target_b(state.t_us, self._transform_world_base)
+        inputs = PolicyInputs(state, net_target_b, self.target.time_to_impact_s(state.t_us), self.previous_action)
         self._forget_released_throw()
         try:
-            obs = self.builder.build({name: TERM_SOURCES[name](state, net_target_b, self.previous_action)
-                                      for name in self.builder.term_names})
+            obs = self.builder.build({name: TERM_SOURCES[name](inputs) for name in self.builder.term_names})
         except (ObservationError, ValueError) as err:
             self.drops.drop("bad_state", str(err))
             return self.hold_stance(state.t_us, "bad_state")

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
+from typing import Any
 
 import torch
 
+from legged_catch.onboard.policy_metadata import load_metadata
 from legged_catch.registry import task_registry
 from legged_catch.training.policies import Policy, load_checkpoint_policy, load_onnx_policy
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
@@ -22,6 +25,18 @@ def add_task_args(parser: argparse.ArgumentParser, num_envs: int | None = None,
     parser.add_argument("--num_envs", type=int, default=num_envs, help=num_envs_help)
     parser.add_argument("--device", default=None, help="cpu or cuda:N (default: cuda:0 if available, else cpu)")
     parser.add_argument("--seed", type=int, default=None, help="random seed (default: the config's)")
+
+
+def cfg_assignment(text: str) -> tuple[str, Any]:
+    """``--cfg rewards.scales.catch_bonus=6`` as (dotted key, value); the value is JSON (a bare word is a
+    string). ``ConfigNode.assign`` then refuses unknown keys and wrong types, naming the key."""
+    key, sep, raw = text.partition("=")
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise argparse.ArgumentTypeError(f"expected KEY.PATH=VALUE, got {text!r}")
+    try:
+        return key, json.loads(raw)
+    except json.JSONDecodeError:
+        return key, raw
 
 
 def add_checkpoint_args(parser: argparse.ArgumentParser) -> None:
@@ -43,6 +58,8 @@ def evaluation_env_and_policy(args: argparse.Namespace, overrides: dict) -> tupl
     overrides = {**overrides, "env": {**overrides.get("env", {}), "num_envs": args.num_envs}}
     if args.seed is not None:
         overrides["seed"] = args.seed
+    if args.onnx:  # the env computes what the policy was trained to observe, whichever task draws the targets
+        overrides["observations"] = {"policy": [term.name for term in load_metadata(args.onnx).observation]}
     env_cfg, runner_cfg = task_registry.make_cfgs(args.task, overrides)
     env = task_registry.make_env(args.task, env_cfg, device)
     if args.onnx:

@@ -23,13 +23,12 @@ REACH_TIMES_S = (0.25, 0.4, 0.5, 1.0)  # distances are reported this long after 
 
 @contextmanager
 def _targets_held(env):
-    """The task's random resampling is off while the targets are set by hand."""
-    probability = env.cfg.targets.resample_probability
-    env.cfg.targets.resample_probability = 0.0
+    """The task's own target draws are off while the targets are set by hand."""
+    env.targets_frozen = True
     try:
         yield
     finally:
-        env.cfg.targets.resample_probability = probability
+        env.targets_frozen = False
 
 
 def _check_offsets(offsets_b, num_envs: int) -> np.ndarray:
@@ -44,13 +43,16 @@ def _check_offsets(offsets_b, num_envs: int) -> np.ndarray:
 
 
 def step_response(env, policy: Policy, offsets_b, settle_s: float = 1.0, hold_s: float = 1.0,
-                  radius_m: float = NetRing.radius, times_s: tuple[float, ...] = REACH_TIMES_S) -> dict:
+                  radius_m: float = NetRing.radius, times_s: tuple[float, ...] = REACH_TIMES_S,
+                  time_to_impact_s: float | None = None) -> dict:
     """Distance to a target that jumps by each of ``offsets_b`` (K, 3), base-frame metres from the net.
 
     World i takes offset ``i % K``. Worlds that fall or restart during the run are left out (and
     counted). Per offset: the mean distance at ``times_s`` after the jump, the share of worlds whose
     net came within ``radius_m`` of the target (the net ring's radius) by each of those times, and the
-    median time at which it first did.
+    median time at which it first did. While settling no ball is announced; the jump is announced as
+    an impact ``time_to_impact_s`` ahead (default: the task's announced time), which only policies
+    that observe the time to impact see.
     """
     offsets = _check_offsets(offsets_b, env.num_envs)
     if not (settle_s >= 0 and hold_s > 0 and all(0 < t <= hold_s for t in times_s)):
@@ -64,12 +66,12 @@ def step_response(env, policy: Policy, offsets_b, settle_s: float = 1.0, hold_s:
     distances = []
     env.episode_length_buf[:] = 0
     with _targets_held(env), torch.inference_mode():
-        env.set_targets_w(everyone, env.net_pos_w)
+        env.set_targets_w(everyone, env.net_pos_w, time_to_impact_s=float("inf"))
         obs = env.get_observations()
         for step in range(settle_steps + hold_steps):
             if step == settle_steps:
                 jumped = env.net_pos_w + quat_rotate(env.sim.qpos[:, 3:7], offset_of_world)
-                env.set_targets_w(everyone, jumped)
+                env.set_targets_w(everyone, jumped, time_to_impact_s)
                 obs = env.get_observations()
             obs, _, dones, _ = env.step(policy(obs["policy"]))
             intact &= ~dones
@@ -94,5 +96,6 @@ def step_response(env, policy: Policy, offsets_b, settle_s: float = 1.0, hold_s:
             # None: half of the worlds or more never got there within hold_s
             "median_time_to_radius_s": median if np.isfinite(median) else None,
         })
-    return {"radius_m": radius_m, "settle_s": settle_s, "hold_s": hold_s, "dropped_worlds": int((~kept).sum()),
-            "offsets": per_offset}
+    announced = env.cfg.targets.announced_time_to_impact_s if time_to_impact_s is None else time_to_impact_s
+    return {"radius_m": radius_m, "settle_s": settle_s, "hold_s": hold_s, "time_to_impact_s": announced,
+            "dropped_worlds": int((~kept).sum()), "offsets": per_offset}

@@ -43,7 +43,9 @@ def test_reward_terms_match_hand_computation(constructed):
     env, qpos, qvel = constructed
     acts, last = env.actions.numpy(), env.last_actions.numpy()
     tau, last_qd = env.torques.numpy(), env.last_dof_vel.numpy()
-    expected = {k: [] for k in REWARDS}
+    # the paper task's terms (the throws task's are checked in test_throws.py)
+    expected = {k: [] for k in ("tracking", "tracking_fine", "lin_vel_z", "ang_vel_xy", "dof_vel", "dof_acc",
+                                "torques", "action_rate", "orientation")}
     for i in range(env.num_envs):
         quat = qpos[i, 3:7]
         v_b = _rotate_inverse(quat, qvel[i, 0:3])

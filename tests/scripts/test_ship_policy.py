@@ -11,13 +11,14 @@ from tests.scripts.conftest import load_script
 def test_ship_policy_writes_every_artefact(trained_root, tmp_path):
     first = next(d for d in sorted((trained_root / "anymal_c_catch").glob("*")) if d.name.endswith("_first"))
     assert load_script("ship_policy").main(["--log_root", str(trained_root), "--load_run", first.name,
-                                            "--device", "cpu", "--eval_envs", "4", "--out", str(tmp_path),
+                                            "--device", "cpu", "--eval_envs", "6", "--out", str(tmp_path),
                                             "--eval_task", "anymal_c_catch_agile"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["learning_curve.png", "metrics.json", "model.pt",
                                                          "policy.json", "policy.onnx"]
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["onnx_max_abs_diff"] < 1e-5 and metrics["training_iterations"] == 2
-    assert 0.0 <= metrics["fall_rate"] <= 1.0 and metrics["num_samples"] >= 4
+    assert 0.0 <= metrics["fall_rate"] <= 1.0 and metrics["num_samples"] >= 6
+    assert len(metrics["reach"]["offsets"]) == 6  # the jumps of issue 19, one world each
     assert metrics["mean_distance_m"] > 0.0
     assert (metrics["task"], metrics["eval_task"]) == ("anymal_c_catch", "anymal_c_catch_agile")
     assert json.loads((tmp_path / "policy.json").read_text())["task"] == "anymal_c_catch"
@@ -41,7 +42,7 @@ def test_a_fine_tune_of_a_shipped_folder_knows_its_origin(trained_root, tmp_path
     ship = load_script("ship_policy").main
     shipped = tmp_path / "shipped"
     assert ship(["--log_root", str(trained_root), "--load_run", first.name, "--device", "cpu",
-                 "--eval_envs", "4", "--out", str(shipped)]) == 0
+                 "--eval_envs", "6", "--out", str(shipped)]) == 0
     logs = tmp_path / "logs"
     assert load_script("train").main(["--num_envs", "8", "--max_iterations", "1", "--device", "cpu",
                                       "--log_root", str(logs), "--resume", "--load_run", str(shipped),
@@ -50,7 +51,7 @@ def test_a_fine_tune_of_a_shipped_folder_knows_its_origin(trained_root, tmp_path
     assert run_lineage(tuned) == [shipped.resolve(), tuned]
     assert shipped_origin(tuned)["run"] == first.name
     out = tmp_path / "tuned_ship"
-    assert ship(["--log_root", str(logs), "--load_run", tuned.name, "--device", "cpu", "--eval_envs", "4",
+    assert ship(["--log_root", str(logs), "--load_run", tuned.name, "--device", "cpu", "--eval_envs", "6",
                  "--out", str(out)]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["fine_tuned_from"]["run"] == first.name and metrics["fine_tuned_from"]["training_iterations"] == 2

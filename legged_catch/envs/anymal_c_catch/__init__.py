@@ -3,9 +3,11 @@
 from legged_catch.envs.anymal_c_catch.config import (AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg, AnymalCCatchCfg,
                                                      AnymalCCatchFlatCfg, AnymalCCatchPPOCfg, AnymalCCatchQuickCfg,
                                                      AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg,
+                                                     AnymalCCatchThrowsCfg,
                                                      AnymalCCatchWithinReachCfg)
 from legged_catch.envs.anymal_c_catch.task import AnymalCCatch
+from legged_catch.envs.anymal_c_catch.throws import AnymalCCatchThrows
 
-__all__ = ["AnymalCCatch", "AnymalCCatchAgileCfg", "AnymalCCatchCautiousCfg", "AnymalCCatchCfg", "AnymalCCatchFlatCfg",
+__all__ = ["AnymalCCatch", "AnymalCCatchThrows", "AnymalCCatchThrowsCfg", "AnymalCCatchAgileCfg", "AnymalCCatchCautiousCfg", "AnymalCCatchCfg", "AnymalCCatchFlatCfg",
            "AnymalCCatchPPOCfg", "AnymalCCatchQuickCfg", "AnymalCCatchSharpCfg", "AnymalCCatchSteadyPPOCfg",
            "AnymalCCatchWithinReachCfg"]

@@ -37,10 +37,18 @@ class AnymalCCatchCfg(LeggedRobotCfg):
         # alone. Drawn around the current net, targets random-walk: after 20 s 5 % sat over 0.29 m below
         # the spawn height, and those over 0.15 m above it were missed by 13 cm (docs/training.md).
         height_band = None
+        # A new target is announced as an impact this far ahead, to policies that observe "time_to_impact"
+        # (the runner latches a settled estimate within 0.4 s of the impact, docs/latch.md).
+        announced_time_to_impact_s = 0.4
 
     class observations(LeggedRobotCfg.observations):
         policy = ["impact_point_b", "projected_gravity", "base_lin_vel", "base_ang_vel", "dof_pos", "dof_vel",
                   "actions"]
+        # Policies that observe the time to impact see at most 1 s: longer is "no ball yet" (inf onboard).
+        clips = {"time_to_impact": [0.0, 1.0]}
+
+    class noise(LeggedRobotCfg.noise):
+        scales = {**LeggedRobotCfg.noise.scales, "time_to_impact": 0.02}  # the frontend's timing error, roughly
 
     class rewards(LeggedRobotCfg.rewards):
         """The paper's reward (Sec. IV-B); the shipped policy was trained with it."""
@@ -88,6 +96,34 @@ class AnymalCCatchQuickCfg(AnymalCCatchWithinReachCfg):
     sideways jumps that a catch needs within 0.4 s (docs/training.md, reach)."""
     class targets(AnymalCCatchWithinReachCfg.targets):
         resample_probability = 0.5
+
+
+class AnymalCCatchThrowsCfg(AnymalCCatchCfg):
+    """Repeated throws with a deadline (throws.py): wait on the stance, reach the impact point by the
+    impact, hold, and again; the policy also observes the time to impact."""
+    class targets(AnymalCCatchCfg.targets):
+        height_band = 0.15  # the legs cannot lift the net much higher (docs/training.md)
+
+    class throws(ConfigNode):
+        wait_s = [0.5, 1.5]             # no ball: back on the stance, camera still
+        time_to_impact_s = [0.15, 0.8]  # from the target's draw: the runner latches 0.2-0.4 s before impact
+        hold_s = [0.3, 1.0]             # the runner holds a latched point 1 s after the impact
+
+    class observations(AnymalCCatchCfg.observations):
+        policy = ["impact_point_b", "time_to_impact", "projected_gravity", "base_lin_vel", "base_ang_vel",
+                  "dof_pos", "dof_vel", "actions"]
+
+    class rewards(AnymalCCatchCfg.rewards):
+        tracking_wide_m = 0.3   # 1 - tanh(d / 0.3): still pulls at 0.6 m
+        tracking_tight_m = 0.05  # 1 - tanh(d / 0.05): half its value at 2.7 cm
+        tight_window_s = 0.1    # the tight kernel counts from this long before the impact on
+        catch_radius_m = 0.15   # the net's radius: the bonus is zero beyond it
+        approach_speed_mps = 2.0
+        stance_sigma = 1.0      # rad^2
+        scales = {"throw_tracking_wide": 2.0, "throw_tracking_tight": 4.0, "catch_bonus": 3.0, "throw_approach": 1.0,
+                  "wait_stance": 1.0, "wait_still": -0.1,
+                  **{k: v for k, v in AnymalCCatchCfg.rewards.scales.items() if k != "tracking"}}
+        termination_penalty = 10.0
 
 
 class AnymalCCatchPPOCfg(ConfigNode):

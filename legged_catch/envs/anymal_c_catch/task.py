@@ -26,6 +26,10 @@ class AnymalCCatch(LeggedRobot):
         self.net_offset_b = torch.as_tensor(self._net_offset_in_base(), dtype=torch.float32,
                                             device=self.device).repeat(self.num_envs, 1)
         self.target_pos_w = torch.zeros(self.num_envs, 3, device=self.device)
+        # Seconds until the ball reaches the target (inf: no ball in flight), as the runner reports it.
+        self.time_to_impact_s = torch.full((self.num_envs,), torch.inf, device=self.device)
+        self.impact_now = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)  # due this step
+        self.targets_frozen = False  # evaluations that set targets by hand stop the task's own draws
         t = self.cfg.targets
         self._target_range = torch.tensor([t.range_x, t.range_y, t.range_z], device=self.device)
 
@@ -42,6 +46,12 @@ class AnymalCCatch(LeggedRobot):
     @property
     def net_pos_w(self) -> torch.Tensor:
         return self.sim.qpos[:, 0:3] + quat_rotate(self.sim.qpos[:, 3:7], self.net_offset_b)
+
+    @property
+    def net_vel_w(self) -> torch.Tensor:
+        """World velocity of the net centre (num_envs, 3): the base's plus its turn about the base."""
+        turn_b = torch.cross(self.sim.qvel[:, 3:6], self.net_offset_b, dim=1)  # free-joint omega is body-frame
+        return self.sim.qvel[:, 0:3] + quat_rotate(self.sim.qpos[:, 3:7], turn_b)
 
     @property
     def net_pos_b(self) -> torch.Tensor:
@@ -77,16 +87,24 @@ class AnymalCCatch(LeggedRobot):
             spawn_z = self.spawn_net_z_w[env_ids]
             target[:, 2] = torch.clamp(target[:, 2], spawn_z - band, spawn_z + band)
         self.target_pos_w[env_ids] = target
+        self.time_to_impact_s[env_ids] = self.cfg.targets.announced_time_to_impact_s
 
-    def set_targets_w(self, env_ids: torch.Tensor, targets_w: torch.Tensor) -> None:
+    def set_targets_w(self, env_ids: torch.Tensor, targets_w: torch.Tensor,
+                      time_to_impact_s: float | None = None) -> None:
         """Put the targets of ``env_ids`` at world points ``targets_w`` (len(env_ids), 3), as a latched
-        impact point would; the observations are refreshed, so the next action already sees them."""
+        impact point would, due in ``time_to_impact_s`` (default: the task's announced time; inf: no
+        ball); the observations are refreshed, so the next action already sees them."""
         targets_w = torch.as_tensor(targets_w, dtype=torch.float32, device=self.device)
         if targets_w.shape != (len(env_ids), 3):
             raise ValueError(f"targets_w must have shape ({len(env_ids)}, 3), got {tuple(targets_w.shape)}")
         if not torch.isfinite(targets_w).all():
             raise ValueError("targets_w contain NaN or inf")
+        if time_to_impact_s is None:
+            time_to_impact_s = self.cfg.targets.announced_time_to_impact_s
+        if not time_to_impact_s >= 0:
+            raise ValueError(f"time_to_impact_s must be >= 0 (inf: no ball), got {time_to_impact_s}")
         self.target_pos_w[env_ids] = targets_w
+        self.time_to_impact_s[env_ids] = time_to_impact_s
         self.obs = self._compute_observations()
 
     def _reset_task(self, env_ids: torch.Tensor) -> None:
@@ -94,6 +112,14 @@ class AnymalCCatch(LeggedRobot):
 
     def _post_physics_step_callback(self) -> None:
         super()._post_physics_step_callback()
+        in_flight = self.time_to_impact_s > 0
+        self.time_to_impact_s.sub_(self.dt).clamp_(min=0.0)  # in place: see LeggedRobot.step
+        self.impact_now.copy_(in_flight & (self.time_to_impact_s <= 0))
+        if not self.targets_frozen:
+            self._update_targets()
+
+    def _update_targets(self) -> None:
+        """The paper's rule: every ``resample_interval_s`` each world draws a new target with ``resample_probability``."""
         t = self.cfg.targets
         every = int(round(t.resample_interval_s / self.dt))
         due = (self.episode_length_buf % every == 0) & (self.episode_length_buf > 0)
@@ -104,6 +130,12 @@ class AnymalCCatch(LeggedRobot):
 @observation("impact_point_b")
 def impact_point_b(env: AnymalCCatch) -> torch.Tensor:
     return env.target_pos_b
+
+
+@observation("time_to_impact")
+def time_to_impact(env: AnymalCCatch) -> torch.Tensor:
+    """Seconds to the impact (inf while no ball flies: give the term a clip range)."""
+    return env.time_to_impact_s[:, None]
 
 
 def _tracking_bell(env: AnymalCCatch, sigma: float) -> torch.Tensor:
