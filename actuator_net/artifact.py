@@ -20,13 +20,13 @@ import torch
 from torch import nn
 
 from actuator_net.models import ActuatorLSTM, ActuatorMLP
-from legged_catch import RESOURCES_DIR
 
 FORMAT = "legged_catch.actuator_net"
 FORMAT_VERSION = 1
 INPUTS = ("joint_pos_error", "joint_vel")
 ARCHITECTURES = ("mlp", "lstm")
-DEFAULT_WEIGHTS = RESOURCES_DIR / "actuator_nets" / "anydrive_mlp.pt"
+# The shipped net, in the repository's resources/ (actuator_net imports nothing of legged_catch).
+DEFAULT_WEIGHTS = Path(__file__).resolve().parent.parent / "resources" / "actuator_nets" / "anydrive_mlp.pt"
 
 
 class ActuatorNetFileError(ValueError):

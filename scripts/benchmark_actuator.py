@@ -1,6 +1,7 @@
+#!/usr/bin/env python3
 """Time one ``compute`` call of the net actuator against the PD actuator (same machine, same run).
 
-    python -m actuator_net.benchmark --envs 4096 --joints 12 --device cpu
+    python scripts/benchmark_actuator.py --envs 4096 --joints 12 --device cpu
 
 The net runs 4 times per policy step (decimation 4); compare its time with the env step's.
 """
@@ -35,7 +36,7 @@ def time_compute(name: str, num_envs: int, num_joints: int, device: str, repeats
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--envs", type=int, default=4096)
     parser.add_argument("--joints", type=int, default=12)
     parser.add_argument("--device", default="cpu")
