@@ -1,4 +1,7 @@
-"""Task registry: a name maps to (task class, env config class, runner config class).
+"""Task registry: a name maps to (task class, env config class, runner config class, purpose).
+
+It holds the tasks a user picks; experiment recipes are config overrides of these
+(``train.py --cfg``), kept with their numbers in docs/experiments/.
 
 ``make_env("anymal_c_catch", num_envs=8, device="cpu", terrain={"kind": "flat"})`` builds a task
 with nested-dict overrides; unknown keys and wrong types are errors that name the key.
@@ -17,19 +20,25 @@ class TaskSpec:
     task_class: type
     env_cfg: type[ConfigNode]
     runner_cfg: type[ConfigNode]
+    purpose: str  # one line for --help
 
 
 class TaskRegistry:
     def __init__(self) -> None:
         self._tasks: dict[str, TaskSpec] = {}
 
-    def register(self, name: str, task_class: type, env_cfg: type[ConfigNode], runner_cfg: type[ConfigNode]) -> None:
+    def register(self, name: str, task_class: type, env_cfg: type[ConfigNode], runner_cfg: type[ConfigNode],
+                 purpose: str) -> None:
         if name in self._tasks:
             raise ValueError(f"task {name!r} is registered twice")
-        self._tasks[name] = TaskSpec(task_class, env_cfg, runner_cfg)
+        self._tasks[name] = TaskSpec(task_class, env_cfg, runner_cfg, purpose)
 
     def names(self) -> list[str]:
         return sorted(self._tasks)
+
+    def describe(self) -> str:
+        """One line per task: its name and purpose (for --help)."""
+        return "; ".join(f"{name}: {self._tasks[name].purpose}" for name in self.names())
 
     def get(self, name: str) -> TaskSpec:
         if name not in self._tasks:
@@ -50,21 +59,15 @@ task_registry = TaskRegistry()
 
 
 def _register_builtin_tasks() -> None:
-    from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchThrows, AnymalCCatchThrowsCfg, AnymalCCatchAgileCfg, AnymalCCatchCautiousCfg,
-                                                  AnymalCCatchCfg, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg,
-                                                  AnymalCCatchQuickCfg, AnymalCCatchSharpCfg, AnymalCCatchSteadyPPOCfg,
-                                                  AnymalCCatchWithinReachCfg)
+    from legged_catch.envs.anymal_c_catch import (AnymalCCatch, AnymalCCatchCfg, AnymalCCatchFlatCfg,
+                                                  AnymalCCatchPPOCfg, AnymalCCatchThrows, AnymalCCatchThrowsCfg)
 
-    task_registry.register("anymal_c_catch", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_flat", AnymalCCatch, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_sharp", AnymalCCatch, AnymalCCatchSharpCfg, AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_agile", AnymalCCatch, AnymalCCatchAgileCfg, AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_cautious", AnymalCCatch, AnymalCCatchCautiousCfg, AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_within_reach", AnymalCCatch, AnymalCCatchWithinReachCfg,
-                           AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_quick", AnymalCCatch, AnymalCCatchQuickCfg, AnymalCCatchPPOCfg)
-    task_registry.register("anymal_c_catch_steady", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchSteadyPPOCfg)
-    task_registry.register("anymal_c_catch_throws", AnymalCCatchThrows, AnymalCCatchThrowsCfg, AnymalCCatchPPOCfg)
+    task_registry.register("anymal_c_catch", AnymalCCatch, AnymalCCatchCfg, AnymalCCatchPPOCfg,
+                           "the paper's task and reward on rough ground (targets moved every 5 s on average)")
+    task_registry.register("anymal_c_catch_flat", AnymalCCatch, AnymalCCatchFlatCfg, AnymalCCatchPPOCfg,
+                           "the paper's task on flat ground (quicker to train and to watch)")
+    task_registry.register("anymal_c_catch_throws", AnymalCCatchThrows, AnymalCCatchThrowsCfg, AnymalCCatchPPOCfg,
+                           "repeated throws with a deadline and the time to impact observed (the agile policy)")
 
 
 _register_builtin_tasks()

@@ -49,15 +49,19 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--cfg", type=cfg_assignment, action="append", default=[], metavar="KEY.PATH=JSON",
                    help="override one env config value, e.g. rewards.scales.catch_bonus=6 (repeatable; "
                         "recorded in the run's env_cfg.json)")
+    p.add_argument("--runner_cfg", type=cfg_assignment, action="append", default=[], metavar="KEY.PATH=JSON",
+                   help="override one PPO runner config value, e.g. algorithm.entropy_coef=0.001 (repeatable; "
+                        "recorded in runner_cfg.json)")
     args = p.parse_args(argv)
     if args.max_minutes is not None and args.max_minutes <= 0:
         p.error(f"--max_minutes must be > 0, got {args.max_minutes}")
-    env_cfg, _ = task_registry.make_cfgs(args.task)
-    for key, value in args.cfg:
-        try:
-            env_cfg.assign(key, value)
-        except (KeyError, TypeError) as err:
-            p.error(f"--cfg {key}: {err.args[0]}")
+    env_cfg, runner_cfg = task_registry.make_cfgs(args.task)
+    for flag, cfg, assignments in (("--cfg", env_cfg, args.cfg), ("--runner_cfg", runner_cfg, args.runner_cfg)):
+        for key, value in assignments:
+            try:
+                cfg.assign(key, value)
+            except (KeyError, TypeError) as err:
+                p.error(f"{flag} {key}: {err.args[0]}")
     return args
 
 
@@ -84,6 +88,8 @@ def train(args: argparse.Namespace) -> Runner:
     env_cfg, runner_cfg = task_registry.make_cfgs(args.task)
     for key, value in args.cfg:
         env_cfg.assign(key, value)
+    for key, value in args.runner_cfg:
+        runner_cfg.assign(key, value)
     env_cfg.env.num_envs = args.num_envs or (CPU_DEFAULT_ENVS if on_cpu else env_cfg.env.num_envs)
     small_default = on_cpu and not args.num_envs
     iterations = args.max_iterations or (CPU_DEFAULT_ITERATIONS if small_default else runner_cfg.max_iterations)

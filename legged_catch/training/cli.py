@@ -21,7 +21,8 @@ def default_device() -> str:
 
 def add_task_args(parser: argparse.ArgumentParser, num_envs: int | None = None,
                   num_envs_help: str = "number of parallel worlds (default: the task's, or a small CPU default)") -> None:
-    parser.add_argument("--task", default="anymal_c_catch", choices=task_registry.names(), help="registered task")
+    parser.add_argument("--task", default="anymal_c_catch", choices=task_registry.names(),
+                        help=f"registered task ({task_registry.describe()})")
     parser.add_argument("--num_envs", type=int, default=num_envs, help=num_envs_help)
     parser.add_argument("--device", default=None, help="cpu or cuda:N (default: cuda:0 if available, else cpu)")
     parser.add_argument("--seed", type=int, default=None, help="random seed (default: the config's)")

@@ -72,7 +72,7 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
         "mean_distance_by_target_height_m": by_height,
         "reach_mean_distance_m": {f"{r:g}": mean_or_nan(at[r]) for r in reach_delays_s},
         # How still the base holds a reached target. The camera rides on it, and the frontend's latched
-        # impact points were twice as far off behind a policy that swayed twice as much (docs/training.md).
+        # impact points were twice as far off behind a policy that swayed twice as much (docs/experiments/training.md).
         "holding_base_ang_speed_rad_s": mean_or_nan(torch.cat(holding_ang_speed).cpu().numpy()),
         "fall_rate": float(fell.float().mean().item()),
         # What touched the ground in each first-episode fall (a fall can involve several bodies), and when.

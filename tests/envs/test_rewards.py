@@ -80,14 +80,6 @@ def test_default_weights_are_the_papers_times_the_policy_period(flat_env):
     assert "termination" not in flat_env.reward_manager.episode_sums
 
 
-def test_sharp_variant_adds_the_sharp_term_and_a_fall_penalty():
-    from legged_catch.registry import task_registry
-
-    cfg, _ = task_registry.make_cfgs("anymal_c_catch_sharp")
-    assert cfg.rewards.scales == {**PAPER_WEIGHTS, "tracking_fine": 2.0}
-    assert cfg.rewards.termination_penalty == 5.0
-
-
 def test_fall_penalty_is_charged_once_after_the_positive_clip(flat_env):
     """Clipping would hide a negative term; the fall penalty comes after it, and only where a world fell."""
     manager = RewardManager({"action_rate": -1.0}, 0.02, flat_env.num_envs, flat_env.device, True, 5.0)
@@ -106,7 +98,7 @@ def test_negative_termination_penalty_is_refused():
 
 
 def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env, monkeypatch):
-    env = fresh_flat_env  # with the sharp variant's fall penalty of 5
+    env = fresh_flat_env  # with a fall penalty of 5
     monkeypatch.setattr(env, "reward_manager", RewardManager(env.cfg.rewards.scales, env.dt, env.num_envs, env.device,
                                                              True, termination_penalty=5.0))
     qpos = env.sim.qpos.clone()
@@ -119,20 +111,3 @@ def test_a_fall_in_the_env_is_penalised_and_a_time_out_is_not(fresh_flat_env, mo
     assert extras["falls"][0] and not extras["falls"][1:].any()  # the mask evaluations count
     assert env.unhealthy_counts["overflow"] == overflows_before
     assert reward[0] == pytest.approx(-5.0) and reward[1] >= 0.0
-
-
-def test_cautious_variant_is_the_papers_reward_with_a_fall_penalty():
-    from legged_catch.registry import task_registry
-
-    cautious, _ = task_registry.make_cfgs("anymal_c_catch_cautious")
-    assert cautious.rewards.scales == PAPER_WEIGHTS
-    assert cautious.rewards.termination_penalty == 20.0
-
-
-def test_steady_variant_is_the_default_task_with_a_tenth_of_the_entropy_bonus():
-    from legged_catch.registry import task_registry
-
-    paper_env, paper_ppo = task_registry.make_cfgs("anymal_c_catch")
-    steady_env, steady_ppo = task_registry.make_cfgs("anymal_c_catch_steady")
-    assert steady_ppo.algorithm.entropy_coef == paper_ppo.algorithm.entropy_coef / 10
-    assert steady_env.to_dict() == paper_env.to_dict()

@@ -67,25 +67,3 @@ def test_height_band_keeps_targets_near_the_spawn_height(fresh_flat_env):
     at_edge = (h + band).abs() < 1e-5
     assert 0.6 < at_edge.float().mean() < 0.95  # (0.25 - 0.05) / 0.3 of the box is clipped
     assert h.max() > 0.5 * band  # the unclipped part is still drawn
-
-
-def test_within_reach_variant_is_the_cautious_one_with_a_15_cm_band():
-    from legged_catch.registry import task_registry
-
-    cautious, _ = task_registry.make_cfgs("anymal_c_catch_cautious")
-    reach, _ = task_registry.make_cfgs("anymal_c_catch_within_reach")
-    default, _ = task_registry.make_cfgs("anymal_c_catch")
-    assert default.targets.height_band is None and cautious.targets.height_band is None
-    assert reach.targets.height_band == 0.15
-    assert reach.rewards.scales == cautious.rewards.scales
-    assert reach.rewards.termination_penalty == cautious.rewards.termination_penalty == 20.0
-
-
-def test_quick_variant_is_the_within_reach_one_with_a_target_change_every_2_s():
-    from legged_catch.registry import task_registry
-
-    reach, _ = task_registry.make_cfgs("anymal_c_catch_within_reach")
-    quick, _ = task_registry.make_cfgs("anymal_c_catch_quick")
-    assert quick.targets.resample_probability == 0.5 and reach.targets.resample_probability == 0.2
-    assert quick.targets.height_band == reach.targets.height_band == 0.15
-    assert quick.rewards.termination_penalty == reach.rewards.termination_penalty

@@ -12,7 +12,7 @@ def test_ship_policy_writes_every_artefact(trained_root, tmp_path):
     first = next(d for d in sorted((trained_root / "anymal_c_catch").glob("*")) if d.name.endswith("_first"))
     assert load_script("ship_policy").main(["--log_root", str(trained_root), "--load_run", first.name,
                                             "--device", "cpu", "--eval_envs", "6", "--out", str(tmp_path),
-                                            "--eval_task", "anymal_c_catch_agile"]) == 0
+                                            "--eval_task", "anymal_c_catch_flat"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["learning_curve.png", "metrics.json", "model.pt",
                                                          "policy.json", "policy.onnx"]
     metrics = json.loads((tmp_path / "metrics.json").read_text())
@@ -20,7 +20,7 @@ def test_ship_policy_writes_every_artefact(trained_root, tmp_path):
     assert 0.0 <= metrics["fall_rate"] <= 1.0 and metrics["num_samples"] >= 6
     assert len(metrics["reach"]["offsets"]) == 6  # the jumps of issue 19, one world each
     assert metrics["mean_distance_m"] > 0.0
-    assert (metrics["task"], metrics["eval_task"]) == ("anymal_c_catch", "anymal_c_catch_agile")
+    assert (metrics["task"], metrics["eval_task"]) == ("anymal_c_catch", "anymal_c_catch_flat")
     assert json.loads((tmp_path / "policy.json").read_text())["task"] == "anymal_c_catch"
 
 

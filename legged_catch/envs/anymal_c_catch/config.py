@@ -35,7 +35,7 @@ class AnymalCCatchCfg(LeggedRobotCfg):
         resample_probability = 0.2
         # Keep targets within this height of the net's height at spawn (m), None for the paper's rule
         # alone. Drawn around the current net, targets random-walk: after 20 s 5 % sat over 0.29 m below
-        # the spawn height, and those over 0.15 m above it were missed by 13 cm (docs/training.md).
+        # the spawn height, and those over 0.15 m above it were missed by 13 cm (docs/experiments/training.md).
         height_band = None
         # A new target is announced as an impact this far ahead, to policies that observe "time_to_impact"
         # (the runner latches a settled estimate within 0.4 s of the impact, docs/latch.md).
@@ -53,7 +53,7 @@ class AnymalCCatchCfg(LeggedRobotCfg):
     class rewards(LeggedRobotCfg.rewards):
         """The paper's reward (Sec. IV-B); the shipped policy was trained with it."""
         tracking_sigma = 0.1  # r_tr = exp(-|p_target - p_net|^2 / sigma), the paper's exp(-10 d^2)
-        tracking_fine_sigma = 0.01  # the "tracking_fine" term's bell (weighted in the sharp variant only)
+        tracking_fine_sigma = 0.01  # the "tracking_fine" term's bell (unweighted; the "sharp" recipe of docs/experiments)
         scales = {"tracking": 4.0, "lin_vel_z": -0.1, "ang_vel_xy": -0.05, "dof_vel": -3e-6, "dof_acc": -5e-7,
                   "torques": -2e-5, "action_rate": -0.03, "orientation": -0.2}
 
@@ -63,46 +63,11 @@ class AnymalCCatchFlatCfg(AnymalCCatchCfg):
         kind = "flat"
 
 
-class AnymalCCatchSharpCfg(AnymalCCatchCfg):
-    """Adds a sharp tracking term and a fall penalty of 5. Trained for 10 min it swayed more and caught
-    fewer balls than the paper's reward (docs/training.md)."""
-    class rewards(AnymalCCatchCfg.rewards):
-        # 2 exp(-100 d^2): the paper's exp(-10 d^2) is nearly flat inside the net's 15 cm radius
-        scales = {**AnymalCCatchCfg.rewards.scales, "tracking_fine": 2.0}
-        termination_penalty = 5.0  # charged after the positive clip
-
-
-class AnymalCCatchAgileCfg(AnymalCCatchCfg):
-    """Targets change more often and reach further up and down: more practice at fast reaches."""
-    class targets(AnymalCCatchCfg.targets):
-        range_z = 0.25
-        resample_probability = 0.5
-
-
-class AnymalCCatchCautiousCfg(AnymalCCatchCfg):
-    """The paper's reward plus a fall penalty of 20: its falls are hind knees touching down (docs/training.md)."""
-    class rewards(AnymalCCatchCfg.rewards):
-        termination_penalty = 20.0
-
-
-class AnymalCCatchWithinReachCfg(AnymalCCatchCautiousCfg):
-    """The cautious variant with targets kept within 15 cm of the spawn height: none out of reach."""
-    class targets(AnymalCCatchCautiousCfg.targets):
-        height_band = 0.15
-
-
-class AnymalCCatchQuickCfg(AnymalCCatchWithinReachCfg):
-    """The within-reach variant with a target change every 2 s on average, not 5: more practice at the
-    sideways jumps that a catch needs within 0.4 s (docs/training.md, reach)."""
-    class targets(AnymalCCatchWithinReachCfg.targets):
-        resample_probability = 0.5
-
-
 class AnymalCCatchThrowsCfg(AnymalCCatchCfg):
     """Repeated throws with a deadline (throws.py): wait on the stance, reach the impact point by the
     impact, hold, and again; the policy also observes the time to impact."""
     class targets(AnymalCCatchCfg.targets):
-        height_band = 0.15  # the legs cannot lift the net much higher (docs/training.md)
+        height_band = 0.15  # the legs cannot lift the net much higher (docs/experiments/training.md)
 
     class throws(ConfigNode):
         wait_s = [0.5, 1.5]             # no ball: back on the stance, camera still
@@ -162,9 +127,3 @@ class AnymalCCatchPPOCfg(ConfigNode):
         lam = 0.95
         desired_kl = 0.01
         max_grad_norm = 1.0
-
-
-class AnymalCCatchSteadyPPOCfg(AnymalCCatchPPOCfg):
-    """A tenth of the entropy bonus: with 0.01 the paper-reward run's action std stalls at 0.57 from iteration 250 on."""
-    class algorithm(AnymalCCatchPPOCfg.algorithm):
-        entropy_coef = 0.001
