@@ -10,9 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 
 import cv2
 import numpy as np
+
+from legged_catch.perception.dv_calibration import CalibrationError, read_dv_calibration
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,21 @@ class CameraModel:
     def dvxplorer_reference(cls) -> "CameraModel":
         """The 640x480 DVXplorer calibration used by the paper's public code."""
         return cls(640, 480, 593.41, 593.07, 317.64, 228.07, (-0.4566, 0.5762, -0.0022, -0.0015, 0.0))
+
+    @classmethod
+    def from_dv_calibration(cls, path: str | Path, camera_name: str | None = None) -> "CameraModel":
+        """The camera of a DV calibration file (``camera_name``, or the file's only camera).
+
+        DV's ``radialTangential`` model is OpenCV's plumb bob; an ``equidistant`` (fisheye)
+        calibration is refused, since the frontend's lookup undistorts with the plumb bob.
+        """
+        calibration = read_dv_calibration(path, camera_name)
+        if calibration.distortion_model not in ("radialTangential", "none"):
+            raise CalibrationError(f"{path}: camera {calibration.name!r} uses the {calibration.distortion_model!r} "
+                                   "distortion model; CameraModel supports radialTangential (OpenCV plumb bob) only")
+        dist = calibration.distortion if calibration.distortion_model == "radialTangential" else (0.0,) * 5
+        return cls(calibration.width, calibration.height, *calibration.focal_length, *calibration.principal_point,
+                   dist=dist)
 
     @property
     def K(self) -> np.ndarray:
