@@ -1,4 +1,8 @@
-"""``python -m legged_catch.onboard --policy PATH.onnx``: run the policy against a robot over UDP."""
+"""``python -m legged_catch.onboard --policy PATH.onnx``: run the policy against a robot over UDP.
+
+Robot state, odometry and joint targets always go over UDP; events and IMU come from the robot's
+messages too, or with ``--events URI`` from a DV camera, a DV network stream or a recording.
+"""
 
 from __future__ import annotations
 
@@ -9,13 +13,18 @@ import signal
 import sys
 from pathlib import Path
 
+from legged_catch.onboard.camera_mount import mjcf_camera_mount, read_camera_mount_json
 from legged_catch.onboard.estimators import ESTIMATORS, EstimatorUnavailable
+from legged_catch.onboard.event_feed import DEFAULT_EVENTS_TIMEOUT_S, EventFeed, check_source
 from legged_catch.onboard.net_target import NetTargetConfig, parse_optional_seconds
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadataError
 from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 from legged_catch.onboard.service import serve
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
+from legged_catch.perception import CameraModel, Frontend
+from legged_catch.perception.dv_calibration import CalibrationError, read_dv_calibration
+from legged_catch.perception.sources import URI_FORMS, EventSourceError, open_event_source
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -43,6 +52,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--preview-before-latch", choices=("on", "off"),
                         default="on" if NetTargetConfig.preview_before_latch else "off",
                         help="send a settled median that is not latched yet (outside the latch window) as the target")
+    parser.add_argument("--events", metavar="URI",
+                        help=f"read events and IMU from this source instead of the robot's messages: {URI_FORMS} "
+                             "(a recording is paced to real time)")
+    parser.add_argument("--calibration", type=Path,
+                        help="DV calibration file (.xml or .json) of the event camera (default: the paper's DVXplorer)")
+    parser.add_argument("--camera-mount", type=Path, metavar="JSON",
+                        help="4x4 T_base_camera (OpenCV camera axes) as JSON; with --events the default is the "
+                             "robot MJCF's event_camera, without it the camera pose of the robot's POSE messages")
+    parser.add_argument("--events-time-offset-us", type=parse_offset, default=None, metavar="US|auto",
+                        help="robot time minus camera time (default auto: measured on each connection's first data)")
+    parser.add_argument("--events-timeout-s", type=float, default=DEFAULT_EVENTS_TIMEOUT_S,
+                        help="with --events: no event for this long (robot time) at a policy step -> stance")
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")
@@ -51,9 +72,22 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def runner_config(args: argparse.Namespace) -> RunnerConfig:
+def parse_offset(text: str) -> int | None:
+    """``auto`` (None) or whole microseconds."""
+    if text == "auto":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or whole microseconds, got {text!r}") from None
+
+
+def runner_config(args: argparse.Namespace, camera: CameraModel, T_base_camera) -> RunnerConfig:
     """The runner's settings that the command line sets."""
-    return RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
+    live = args.events is not None
+    return RunnerConfig(camera_width=camera.width, camera_height=camera.height, sensors_from_robot=not live,
+                        T_base_camera=T_base_camera, events_timeout_s=args.events_timeout_s if live else None,
+                        target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
                                                stability_tolerance_m=args.stability_tolerance_m,
                                                commit_time_to_impact_s=args.commit_time_to_impact_s,
                                                stable_latch_within_s=args.stable_latch_within_s,
@@ -64,12 +98,28 @@ def runner_config(args: argparse.Namespace) -> RunnerConfig:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     logging.basicConfig(level=args.log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    source = None
     try:
         policy = OnnxPolicy(args.policy, args.metadata)
-        estimator = ESTIMATORS[args.estimator]()
-        runner = OnboardRunner(policy, estimator, runner_config(args))
-    except (PolicyMetadataError, EstimatorUnavailable, ValueError) as err:
+        source = None if args.events is None else open_event_source(args.events, realtime=True)
+        camera_name = None if source is None else source.camera_name
+        camera = (CameraModel.from_dv_calibration(args.calibration, camera_name) if args.calibration
+                  else CameraModel.dvxplorer_reference())
+        estimator = ESTIMATORS[args.estimator](camera)
+        T_base_camera = (read_camera_mount_json(args.camera_mount) if args.camera_mount
+                         else mjcf_camera_mount() if source is not None else None)
+        runner = OnboardRunner(policy, estimator, runner_config(args, camera, T_base_camera))
+        feed = None
+        if source is not None:
+            check_source(source, args.events, camera, needs_imu=isinstance(estimator, Frontend)
+                         and estimator.config.motion_compensation)
+            imu_to_camera = read_dv_calibration(args.calibration, camera_name).imu if args.calibration else None
+            feed = EventFeed(source, runner, imu_to_camera, args.events_time_offset_us)
+    except (PolicyMetadataError, EstimatorUnavailable, EventSourceError, CalibrationError, FileNotFoundError,
+            ImportError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
+        if source is not None:
+            source.close()
         return 2
     stop = {"now": False}
 
@@ -82,7 +132,14 @@ def main(argv: list[str] | None = None) -> int:
         address = endpoint.address
         print(f"onboard runner: task {policy.metadata.task!r}, listening on {address.host}:{address.port}, "
               f"targets to {args.robot.host}:{args.robot.port}", flush=True)
-        serve(runner, endpoint, args.state_timeout_s, args.duration_s, should_stop=lambda: stop["now"])
+        if source is not None:
+            print(f"events from {args.events}: {source.resolution}, camera {source.camera_name}, "
+                  f"IMU {'yes' if source.has_imu else 'no'}", flush=True)
+        try:
+            serve(runner, endpoint, args.state_timeout_s, args.duration_s, should_stop=lambda: stop["now"], feed=feed)
+        finally:
+            if source is not None:
+                source.close()
     stats = runner.stats()
     if args.stats_json:
         args.stats_json.write_text(json.dumps(stats, indent=2))

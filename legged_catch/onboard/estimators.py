@@ -36,13 +36,14 @@ class EstimatorUnavailable(RuntimeError):
     """The requested estimator cannot be built on this install."""
 
 
-def make_frontend(ball_diameter_m: float = 0.10):
-    """The event frontend with the paper's DVXplorer calibration and ball size."""
+def make_frontend(camera=None, ball_diameter_m: float = 0.10):
+    """The event frontend for ``camera`` (a CameraModel; default: the paper's DVXplorer calibration)."""
     try:
         from legged_catch.perception import CameraModel, Frontend, FrontendConfig
     except ImportError as err:
         raise EstimatorUnavailable(f"the event frontend (legged_catch.perception.Frontend) is not available: {err}") from None
-    return Frontend(FrontendConfig(camera=CameraModel.dvxplorer_reference(), ball_diameter=ball_diameter_m))
+    return Frontend(FrontendConfig(camera=camera or CameraModel.dvxplorer_reference(), ball_diameter=ball_diameter_m))
 
 
-ESTIMATORS = {"frontend": make_frontend, "none": NullEstimator}
+# Name -> factory of the estimator for a camera (a CameraModel, or None for the reference DVXplorer).
+ESTIMATORS = {"frontend": make_frontend, "none": lambda camera=None: NullEstimator()}

@@ -69,6 +69,12 @@ class RunnerConfig:
     camera_width: int = 640  # DVXplorer
     camera_height: int = 480
     target: NetTargetConfig = field(default_factory=NetTargetConfig)
+    # With a live event source (``--events``): events and IMU come from it, not from the robot;
+    # the camera pose is the base pose times this mount (4x4 T_base_camera, OpenCV camera axes),
+    # and events older than ``events_timeout_s`` (robot time) at a policy step give the stance.
+    sensors_from_robot: bool = True
+    T_base_camera: np.ndarray | None = None
+    events_timeout_s: float | None = None
 
 
 _US = 1_000_000
@@ -121,13 +127,20 @@ class OnboardRunner:
     # ---- input ------------------------------------------------------------------------------
     def handle(self, datagram: bytes) -> JointTargets | None:
         """Process one datagram; returns the joint targets to send, if this was a policy step."""
+        try:
+            _, message = decode(datagram)
+        except MessageError as err:
+            self.drops.drop("malformed", str(err))
+            return None
+        if not self.config.sensors_from_robot and isinstance(message, (EventBatch, ImuSample)):
+            self.drops.drop("sensor_from_robot", f"{type(message).__name__}: events and IMU come from the event source")
+            return None
+        return self.handle_message(message)
+
+    def handle_message(self, message) -> JointTargets | None:
+        """Process one decoded message (from the robot, or events and IMU from a live source)."""
         started = self.clock()
         try:
-            try:
-                _, message = decode(datagram)
-            except MessageError as err:
-                self.drops.drop("malformed", str(err))
-                return None
             kind = type(message).__name__
             previous_t_us = self._previous_t_us(message)
             if previous_t_us is not None and not self._in_order(message, previous_t_us):
@@ -179,7 +192,9 @@ class OnboardRunner:
     def _push_pose(self, pose: Pose) -> None:
         try:
             transform_world_base = pose_matrix(pose.pos_world_base, pose.quat_world_base)
-            transform_world_camera = pose_matrix(pose.pos_world_camera, pose.quat_world_camera)
+            transform_world_camera = (pose_matrix(pose.pos_world_camera, pose.quat_world_camera)
+                                      if self.config.T_base_camera is None
+                                      else transform_world_base @ self.config.T_base_camera)
         except ValueError as err:
             self.drops.drop("malformed", f"POSE: {err}")
             return
@@ -241,6 +256,9 @@ class OnboardRunner:
         pose_age_us = None if self._pose_t_us is None else state.t_us - self._pose_t_us
         if pose_age_us is None or pose_age_us > self.config.pose_timeout_s * _US:
             return self.hold_stance(state.t_us, "pose_stale")
+        if self.config.events_timeout_s is not None and (
+                self._last_event_t_us is None or state.t_us - self._last_event_t_us > self.config.events_timeout_s * _US):
+            return self.hold_stance(state.t_us, "events_stale")
         net_target_b = self.target.target_b(state.t_us, self._transform_world_base)
         self._forget_released_throw()
         try:

@@ -16,21 +16,21 @@ DIST = (-0.4566, 0.5762, -0.0022, -0.0015, 0.0)
 R_CAMERA_IMU = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 
 
-def _transform(rotation=np.eye(3)):
+def dv_transform(rotation=np.eye(3)):
     return dv.kinematics.Transformationf(0, np.zeros((3, 1), np.float32), np.asarray(rotation, np.float32))
 
 
-def _camera(name=NAME, resolution=(640, 480), model=dv.camera.DistortionModel.RADIAL_TANGENTIAL, dist=DIST):
+def camera_calibration(name=NAME, resolution=(640, 480), model=dv.camera.DistortionModel.RADIAL_TANGENTIAL, dist=DIST):
     return dv.camera.calibrations.CameraCalibration(name, "left", True, resolution, (317.64, 228.07), (593.41, 593.07),
-                                                    list(dist), model, _transform(), None)
+                                                    list(dist), model, dv_transform(), None)
 
 
-def _imu(name=NAME, time_offset_us=1500.0):
+def imu_calibration(name=NAME, time_offset_us=1500.0):
     return dv.camera.calibrations.IMUCalibration(f"IMU_{name}", 34.9, 156.9, (0, 0, 0), (0, 0, 0), 0, 0, 0, 0, 0, 0,
-                                                 time_offset_us, _transform(R_CAMERA_IMU), None)
+                                                 time_offset_us, dv_transform(R_CAMERA_IMU), None)
 
 
-def _write(path, cameras, imus=()):
+def write_calibration(path, cameras, imus=()):
     calibrations = dv.camera.CalibrationSet()
     for camera in cameras:
         calibrations.addCameraCalibration(camera)
@@ -41,7 +41,7 @@ def _write(path, cameras, imus=()):
 
 
 def test_camera_and_imu_from_a_dv_file(tmp_path):
-    path = _write(tmp_path / "calibration.json", [_camera()], [_imu()])
+    path = write_calibration(tmp_path / "calibration.json", [camera_calibration()], [imu_calibration()])
     camera = CameraModel.from_dv_calibration(path)
     assert (camera.width, camera.height) == (640, 480)
     np.testing.assert_allclose([camera.fx, camera.fy, camera.cx, camera.cy], [593.41, 593.07, 317.64, 228.07], rtol=1e-6)
@@ -56,18 +56,18 @@ def test_camera_and_imu_from_a_dv_file(tmp_path):
 
 
 def test_a_camera_without_imu_calibration(tmp_path):
-    path = _write(tmp_path / "calibration.json", [_camera()])
+    path = write_calibration(tmp_path / "calibration.json", [camera_calibration()])
     assert read_dv_calibration(path).imu is None
 
 
 def test_camera_choice_and_mismatches_are_clear(tmp_path):
-    rig = _write(tmp_path / "rig.json", [_camera("DVXplorer_A"), _camera("DVXplorer_B", resolution=(320, 240))])
+    rig = write_calibration(tmp_path / "rig.json", [camera_calibration("DVXplorer_A"), camera_calibration("DVXplorer_B", resolution=(320, 240))])
     with pytest.raises(CalibrationError, match=r"holds 2 cameras \['DVXplorer_A', 'DVXplorer_B'\]; name the one"):
         CameraModel.from_dv_calibration(rig)
     assert CameraModel.from_dv_calibration(rig, "DVXplorer_B").width == 320
     with pytest.raises(CalibrationError, match=r"no calibration for camera 'DVXplorer_C' \(the file has"):
         CameraModel.from_dv_calibration(rig, "DVXplorer_C")
-    fisheye = _write(tmp_path / "fisheye.json", [_camera(model=dv.camera.DistortionModel.EQUIDISTANT, dist=(0.1, 0, 0, 0))])
+    fisheye = write_calibration(tmp_path / "fisheye.json", [camera_calibration(model=dv.camera.DistortionModel.EQUIDISTANT, dist=(0.1, 0, 0, 0))])
     with pytest.raises(CalibrationError, match="uses the 'equidistant' distortion model"):
         CameraModel.from_dv_calibration(fisheye)
 
