@@ -13,6 +13,8 @@ import signal
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from legged_catch.onboard.camera_mount import mjcf_camera_mount, read_camera_mount_json
 from legged_catch.onboard.estimators import ESTIMATORS, EstimatorUnavailable
 from legged_catch.onboard.event_feed import DEFAULT_EVENTS_TIMEOUT_S, EventFeed, check_source
@@ -24,7 +26,7 @@ from legged_catch.onboard.service import serve
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.perception import CameraModel, Frontend
 from legged_catch.perception.dv_calibration import CalibrationError, read_dv_calibration
-from legged_catch.perception.sources import URI_FORMS, EventSourceError, open_event_source
+from legged_catch.perception.sources import URI_FORMS, EventSource, EventSourceError, open_event_source
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -82,8 +84,10 @@ def parse_offset(text: str) -> int | None:
         raise argparse.ArgumentTypeError(f"expected 'auto' or whole microseconds, got {text!r}") from None
 
 
-def runner_config(args: argparse.Namespace, camera: CameraModel, T_base_camera) -> RunnerConfig:
-    """The runner's settings that the command line sets."""
+def runner_config(args: argparse.Namespace, camera: CameraModel | None = None,
+                  T_base_camera: np.ndarray | None = None) -> RunnerConfig:
+    """The runner's settings that the command line sets (camera: default the reference DVXplorer)."""
+    camera = camera or CameraModel.dvxplorer_reference()
     live = args.events is not None
     return RunnerConfig(camera_width=camera.width, camera_height=camera.height, sensors_from_robot=not live,
                         T_base_camera=T_base_camera, events_timeout_s=args.events_timeout_s if live else None,
@@ -95,13 +99,11 @@ def runner_config(args: argparse.Namespace, camera: CameraModel, T_base_camera) 
                                                preview_before_latch=args.preview_before_latch == "on"))
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
-    logging.basicConfig(level=args.log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    source = None
+def build(args: argparse.Namespace) -> tuple[OnboardRunner, EventSource | None, EventFeed | None]:
+    """The runner and, with ``--events``, its event source and feed; bad settings raise one-line errors."""
+    policy = OnnxPolicy(args.policy, args.metadata)
+    source = None if args.events is None else open_event_source(args.events, realtime=True)
     try:
-        policy = OnnxPolicy(args.policy, args.metadata)
-        source = None if args.events is None else open_event_source(args.events, realtime=True)
         camera_name = None if source is None else source.camera_name
         camera = (CameraModel.from_dv_calibration(args.calibration, camera_name) if args.calibration
                   else CameraModel.dvxplorer_reference())
@@ -109,17 +111,26 @@ def main(argv: list[str] | None = None) -> int:
         T_base_camera = (read_camera_mount_json(args.camera_mount) if args.camera_mount
                          else mjcf_camera_mount() if source is not None else None)
         runner = OnboardRunner(policy, estimator, runner_config(args, camera, T_base_camera))
-        feed = None
+        if source is None:
+            return runner, None, None
+        check_source(source, args.events, camera,
+                     needs_imu=isinstance(estimator, Frontend) and estimator.config.motion_compensation)
+        imu_to_camera = read_dv_calibration(args.calibration, camera_name).imu if args.calibration else None
+        return runner, source, EventFeed(source, runner, imu_to_camera, args.events_time_offset_us)
+    except BaseException:
         if source is not None:
-            check_source(source, args.events, camera, needs_imu=isinstance(estimator, Frontend)
-                         and estimator.config.motion_compensation)
-            imu_to_camera = read_dv_calibration(args.calibration, camera_name).imu if args.calibration else None
-            feed = EventFeed(source, runner, imu_to_camera, args.events_time_offset_us)
+            source.close()
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    logging.basicConfig(level=args.log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        runner, source, feed = build(args)
     except (PolicyMetadataError, EstimatorUnavailable, EventSourceError, CalibrationError, FileNotFoundError,
             ImportError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
-        if source is not None:
-            source.close()
         return 2
     stop = {"now": False}
 
@@ -130,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, request_stop)
     with UdpEndpoint(args.bind, args.robot) as endpoint:
         address = endpoint.address
-        print(f"onboard runner: task {policy.metadata.task!r}, listening on {address.host}:{address.port}, "
+        print(f"onboard runner: task {runner.metadata.task!r}, listening on {address.host}:{address.port}, "
               f"targets to {args.robot.host}:{args.robot.port}", flush=True)
         if source is not None:
             print(f"events from {args.events}: {source.resolution}, camera {source.camera_name}, "

@@ -181,7 +181,6 @@ class DvStreamSource(EventSource):
         self.rejected = 0  # malformed packets dropped
         self._last_data = clock()
         self._retry_at = 0.0
-        self._rejected_first = True
 
     @property
     def connected(self) -> bool:
@@ -192,10 +191,12 @@ class DvStreamSource(EventSource):
             self._reconnect()
             return []
         packets = self._read_events() + self._read_imu()
+        stopped = not all(source.isRunning() for source in self._inputs.all())
+        if stopped:  # what arrived between the reads and the close
+            packets += self._read_events() + self._read_imu()
         now = self.clock()
         if packets:
             self._last_data = now
-        stopped = not all(source.isRunning() for source in self._inputs.all())
         if stopped or now - self._last_data > self.silence_s:
             LOG.warning("%s: %s; reconnecting every %.1f s", self.uri,
                         "the stream stopped" if stopped else f"no data for {self.silence_s:.1f} s",

@@ -86,7 +86,7 @@ def test_cli_runs_on_a_recording_end_to_end(recording_path, policy_path, metadat
 
 def test_a_stream_that_stops_holds_the_stance_and_reconnects(recording_path, policy_path, metadata):
     events_port, imu_port = free_port(), free_port()
-    first = start_stream(recording_path, events_port, imu_port, stop_after=300, realtime=True)
+    first = start_stream(recording_path, events_port, imu_port, stop_after=300, realtime=True, linger_s=0.2)
     second = None
     source = open_event_source(f"tcp://127.0.0.1:{events_port}?imu={imu_port}")
     config = RunnerConfig(sensors_from_robot=False, T_base_camera=mjcf_camera_mount(), events_timeout_s=0.1)

@@ -57,9 +57,14 @@ def free_port() -> int:
 
 
 def start_stream(recording: Path, events_port: int, imu_port: int | None = None, stop_after: int | None = None,
-                 realtime: bool = False, unix_socket: Path | None = None) -> subprocess.Popen:
-    """The streaming process, once its outputs listen; it streams when every output has a client."""
-    command = [sys.executable, "-m", "tests.perception.dv_streams", str(recording), str(events_port)]
+                 realtime: bool = False, unix_socket: Path | None = None, linger_s: float = 60.0) -> subprocess.Popen:
+    """The streaming process, once its outputs listen; it streams when every output has a client.
+
+    After the last packet it stays until its clients leave, at most ``linger_s`` (a short linger
+    is a DV that stops: the clients lose what they had not read).
+    """
+    command = [sys.executable, "-m", "tests.perception.dv_streams", str(recording), str(events_port),
+               "--linger-s", str(linger_s)]
     if unix_socket is not None:
         command += ["--unix-socket", str(unix_socket)]
     if imu_port is not None:
@@ -109,7 +114,10 @@ def _stream(args: argparse.Namespace) -> None:
             break
     while any(writer.getQueuedPacketCount() for writer in writers):
         time.sleep(0.005)
-    time.sleep(0.2)  # let the clients read the last packets before the connection closes
+    # Stay until the clients leave (or --linger-s): a closed connection loses what they did not read yet.
+    deadline = time.monotonic() + args.linger_s
+    while time.monotonic() < deadline and any(writer.getClientCount() for writer in writers):
+        time.sleep(0.005)
     print("done", flush=True)
     sys.stdout.flush()
     os._exit(0)  # leave without destroying the writers (their destructor waits for the clients), like DV stopping
@@ -123,6 +131,8 @@ def main() -> None:
     parser.add_argument("--unix-socket", type=Path, help="serve the events on this UNIX socket, not on the port")
     parser.add_argument("--stop-after", type=int, help="stop after this many packets (events and IMU together)")
     parser.add_argument("--realtime", action="store_true", help="pace the packets to their timestamps")
+    parser.add_argument("--linger-s", type=float, default=60.0,
+                        help="after the last packet, wait this long at most for the clients to leave")
     _stream(parser.parse_args())
 
 

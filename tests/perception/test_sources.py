@@ -139,7 +139,7 @@ def test_unix_socket_stream_without_imu(recording_path, tmp_path):
 
 def test_a_stopped_stream_is_reconnected(recording_path):
     port = free_port()
-    first = start_stream(recording_path, port, stop_after=50)
+    first = start_stream(recording_path, port, stop_after=50, linger_s=0.2)
     source = open_event_source(f"tcp://127.0.0.1:{port}")
     try:
         events, _, _ = _collect(source, 50 * 150, 0)
