@@ -33,6 +33,7 @@ setup(
     extras_require={
         "test": ["pytest>=8", "aedat>=2.0", "dv-processing>=2.0"],  # real AEDAT4 files in the tests
         "aedat": ["aedat>=2.0"],
+        "dv": ["dv-processing>=2.0", "aedat>=2.0"],  # live DVXplorer / DV network streams on the robot PC
     },
     include_package_data=True,
 )
