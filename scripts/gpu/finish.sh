@@ -4,11 +4,11 @@
 # tracking on the paper's targets and the reach of 0.5/0.6 m sideways, 0.1 m up, 0.2 m down jumps on
 # NUM_ENVS worlds (issue 19's items 1-2). Copy $OUT/shipped into resources/policies/anymal_c_catch/ afterwards.
 #
-#   bash scripts/gpu/finish.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 4.5 min, 1024, cuda:0, no cap
+#   bash scripts/gpu/finish.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 5 min, 1024, cuda:0, no cap
 #   OUT=/tmp/dry bash scripts/gpu/finish.sh 5 12 cpu 1                     # CPU dry run after a dry sweep
 set -uo pipefail
 cd "$(dirname "$0")/../.."
-minutes=${1:-4.5}; envs=${2:-1024}; device=${3:-cuda:0}; iterations=${4:-100000}
+minutes=${1:-5}; envs=${2:-1024}; device=${3:-cuda:0}; iterations=${4:-100000}
 logs=${SWEEP_LOGS:-logs/sweep}
 out=${OUT:-outputs}; task=anymal_c_catch_throws
 source scripts/gpu/variants.sh

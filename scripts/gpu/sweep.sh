@@ -3,11 +3,11 @@
 # seed 1), each for MINUTES of training (logs under $SWEEP_LOGS, default logs/sweep), then copy every run (TensorBoard events, configs, last checkpoint)
 # to $OUT/runs/<variant>/ so that a later call or session can resume or ship it.
 #
-#   bash scripts/gpu/sweep.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 5 min, 4096, cuda:0, no cap
+#   bash scripts/gpu/sweep.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 4.5 min, 4096, cuda:0, no cap
 #   OUT=/tmp/dry bash scripts/gpu/sweep.sh 5 4 cpu 1                      # CPU dry run: 4 worlds, 1 iteration
 set -uo pipefail
 cd "$(dirname "$0")/../.."
-minutes=${1:-5}; envs=${2:-4096}; device=${3:-cuda:0}; iterations=${4:-100000}
+minutes=${1:-4.5}; envs=${2:-4096}; device=${3:-cuda:0}; iterations=${4:-100000}
 out=${OUT:-outputs}; logs=${SWEEP_LOGS:-logs/sweep}
 source scripts/gpu/variants.sh
 mkdir -p "$out/runs" "$logs"
