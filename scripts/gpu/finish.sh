@@ -6,6 +6,7 @@
 #
 #   bash scripts/gpu/finish.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 5 min, 1024, cuda:0, no cap
 #   OUT=/tmp/dry bash scripts/gpu/finish.sh 5 12 cpu 1                     # CPU dry run after a dry sweep
+#   bash scripts/gpu/finish.sh 0                                          # ship the best as it is
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 minutes=${1:-5}; envs=${2:-1024}; device=${3:-cuda:0}; iterations=${4:-100000}
@@ -35,14 +36,17 @@ for entry in "${VARIANTS[@]}"; do
 done
 best_run=$(run_of "$best")
 best_envs=$(python -c "import json, sys; print(json.load(open(sys.argv[1]))['env']['num_envs'])" "$best_run/env_cfg.json")
-echo "finish: continuing $best ($best_envs envs $flags) for $minutes min"
-# shellcheck disable=SC2086
-python scripts/train.py --task $task --resume --load_run "$best_run" --log_root "$logs" --device "$device" \
-  --num_envs "$best_envs" \
-  --seed 2 --max_iterations "$iterations" --max_minutes "$minutes" --run_name "${best}_resumed" $flags \
-  > "$out/train_${best}_resumed.log" 2>&1
-grep -E '^\[train\]' "$out/train_${best}_resumed.log"
-resumed=$(run_of "${best}_resumed")
-cp -r "$resumed" "$out/runs/"
-python scripts/ship_policy.py --task $task --eval_task anymal_c_catch --load_run "$resumed" --log_root "$logs" \
+shipped_run=$best_run
+if [[ $minutes != 0 ]]; then  # MINUTES 0: ship the best run as it is
+  echo "finish: continuing $best ($best_envs envs $flags) for $minutes min"
+  # shellcheck disable=SC2086
+  python scripts/train.py --task $task --resume --load_run "$best_run" --log_root "$logs" --device "$device" \
+    --num_envs "$best_envs" \
+    --seed 2 --max_iterations "$iterations" --max_minutes "$minutes" --run_name "${best}_resumed" $flags \
+    > "$out/train_${best}_resumed.log" 2>&1
+  grep -E '^\[train\]' "$out/train_${best}_resumed.log"
+  shipped_run=$(run_of "${best}_resumed")
+  cp -r "$shipped_run" "$out/runs/"
+fi
+python scripts/ship_policy.py --task $task --eval_task anymal_c_catch --load_run "$shipped_run" --log_root "$logs" \
   --device "$device" --eval_envs "$envs" --out "$out/shipped" 2>&1 | grep -vi warning | tail -9

@@ -8,3 +8,9 @@ VARIANTS=(
   "eager|1|--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2"
   "loose|1|--cfg rewards.scales.torques=-5e-6 --cfg rewards.scales.dof_acc=-1e-7 --cfg rewards.scales.action_rate=-0.01"
 )
+# SWEEP_ONLY="base eager" keeps only those (a shorter GPU call trains fewer side by side).
+if [[ -n ${SWEEP_ONLY:-} ]]; then
+  kept=()
+  for entry in "${VARIANTS[@]}"; do [[ " $SWEEP_ONLY " == *" ${entry%%|*} "* ]] && kept+=("$entry"); done
+  VARIANTS=("${kept[@]}")
+fi
