@@ -3,20 +3,13 @@
 import numpy as np
 import pytest
 
-from legged_catch.perception import Frontend, FrontendConfig
+from legged_catch.perception import Frontend
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
-from legged_catch.perception.depth import DepthConfig
-from legged_catch.perception.synthetic import SyntheticScene, simulate_events
-from tests.perception.scenes import ROTATION_RAD_S, TEST_CAMERA
+from legged_catch.perception.synthetic import simulate_events
+from tests.perception.reference_runs import GRAVITY, R_WORLD_C0, T_WORLD_BASE, THROWS, feed, test_frontend_config, throw_scene
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
-# Camera looking along world +y (to the robot's left), world z up: columns are the camera axes.
-R_WORLD_C0 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-BALL_P0 = np.array([1.2, 2.5, 0.3])
-BALL_V0 = np.array([-6.0, 0.0, 1.5])
-T_WORLD_BASE = np.eye(4)
-T_WORLD_BASE[:3, 3] = (0.0, 0.3, -0.4)
-STEP_US = 5_000
+BALL_P0 = np.array(THROWS["sideways"][0])
+BALL_V0 = np.array(THROWS["sideways"][1])
 
 
 def _true_impact():
@@ -27,37 +20,18 @@ def _true_impact():
 
 @pytest.fixture(scope="session")
 def sideways_throw():
-    scene = SyntheticScene(
-        TEST_CAMERA, duration_s=0.3, gyro_rad_s=ROTATION_RAD_S, ball_p0=tuple(R_WORLD_C0.T @ BALL_P0),
-        ball_v0=tuple(R_WORLD_C0.T @ BALL_V0), gravity=tuple(R_WORLD_C0.T @ GRAVITY), step_s=5e-4,
-    )
+    scene = throw_scene("sideways")
     return scene, simulate_events(scene)
 
 
-def _feed(frontend, scene, events, t_offset_us=0, until_us=None):
-    """Push events, IMU and poses in 5 ms steps and return the estimates per update time."""
-    estimates = {}
-    until_us = until_us or int(scene.duration_s * 1e6)
-    for t in range(STEP_US, until_us + 1, STEP_US):
-        keep = (events.t_us > t - STEP_US) & (events.t_us <= t)
-        frontend.push_events(events.x[keep], events.y[keep], events.t_us[keep] + t_offset_us, events.p[keep])
-        frontend.push_imu(t + t_offset_us, scene.gyro_rad_s, -9.81 * (R_WORLD_C0.T @ [0, 0, 1.0]))
-        T_world_camera = np.eye(4)
-        T_world_camera[:3, :3] = R_WORLD_C0 @ scene.camera_rotation(t * 1e-6)
-        frontend.push_pose(t + t_offset_us, T_world_camera, T_WORLD_BASE)
-        estimates[t] = frontend.update(t + t_offset_us)
-    return estimates
-
-
 def _frontend(gravity_fit: bool = BallisticFitConfig.enabled):
-    # Half-VGA test camera: the 10 cm ball is 12 px wide at 2.5 m, below the VGA default of 16 px.
-    return Frontend(FrontendConfig(camera=TEST_CAMERA, ball_diameter=0.10, depth=DepthConfig(min_size_px=8), ballistic=BallisticFitConfig(enabled=gravity_fit)))
+    return Frontend(test_frontend_config(ballistic=BallisticFitConfig(enabled=gravity_fit)))
 
 
 @pytest.mark.parametrize("gravity_fit", [True, False])
 def test_impact_point_within_net_radius(sideways_throw, gravity_fit):
     scene, events = sideways_throw
-    estimates = _feed(_frontend(gravity_fit), scene, events)
+    estimates = feed(_frontend(gravity_fit), scene, events)
     truth, t_imp = _true_impact()
     final = estimates[max(estimates)]
     assert final.impact_point_base is not None
@@ -80,10 +54,10 @@ def test_impact_point_within_net_radius(sideways_throw, gravity_fit):
 def test_new_throw_resets_detections_and_median(sideways_throw):
     scene, events = sideways_throw
     frontend = _frontend()
-    first = _feed(frontend, scene, events)
+    first = feed(frontend, scene, events)
     assert len(first[max(first)].detections) > 10
     # A second throw after 60 ms without the ball (no events at all): the first estimates go.
-    second = _feed(frontend, scene, events, t_offset_us=int(scene.duration_s * 1e6) + 60_000, until_us=60_000)
+    second = feed(frontend, scene, events, t_offset_us=int(scene.duration_s * 1e6) + 60_000, until_us=60_000)
     counts = [len(e.detections) for e in second.values()]
     assert min(counts) <= 2, f"detections were not reset: {counts}"
     assert counts[-1] < len(first[max(first)].detections)

@@ -1,0 +1,49 @@
+"""Today's frontend against the recorded output of the frontend before issue 21 (reference_runs.py).
+
+Tolerances (stated in docs/perception.md): the incremental timestamp image resamples its
+images once more than the per-window image did (events -> anchor image -> current image), so
+pixels, boxes and detections move by up to a pixel; the same updates must find the ball, and
+the impact points must stay within a few centimetres of the recorded ones.
+"""
+
+import numpy as np
+import pytest
+
+from legged_catch.perception import Frontend
+from legged_catch.perception.synthetic import simulate_events
+from tests.perception.reference_runs import REFERENCE_PATH, THROWS, feed, run_summary, test_frontend_config, throw_scene
+
+FINAL_IMPACT_TOLERANCE_M = 0.03
+IMPACT_TOLERANCE_M = 0.08  # every update where both publish one (early fits move more)
+DETECTION_MEDIAN_TOLERANCE_M = 0.03
+MIN_SHARED_DETECTIONS = 0.9  # of the updates where either run found the ball
+
+
+def compare(summary: dict, reference: dict) -> dict[str, float]:
+    """How far ``summary`` is from ``reference`` (both run_summary outputs of the same throw)."""
+    found, found_ref = np.isfinite(summary["detection"][:, 0]), np.isfinite(reference["detection"][:, 0])
+    both = found & found_ref
+    detection_gap = np.linalg.norm(summary["detection"][both] - reference["detection"][both], axis=1)
+    published = np.isfinite(summary["impact"][:, 0]) & np.isfinite(reference["impact"][:, 0])
+    impact_gap = np.linalg.norm(summary["impact"][published] - reference["impact"][published], axis=1)
+    return {
+        "shared_detections": both.sum() / max(1, (found | found_ref).sum()),
+        "detection_median_m": float(np.median(detection_gap)) if detection_gap.size else np.inf,
+        "impact_max_m": float(impact_gap.max()) if impact_gap.size else np.inf,
+        "final_impact_m": float(np.linalg.norm(summary["impact"][-1] - reference["impact"][-1])),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(THROWS))
+def test_frontend_matches_recorded_reference(name):
+    recorded = np.load(REFERENCE_PATH)
+    reference = {key.split("/", 1)[1]: recorded[key] for key in recorded.files if key.startswith(f"{name}/")}
+    scene = throw_scene(name)
+    summary = run_summary(feed(Frontend(test_frontend_config()), scene, simulate_events(scene)))
+    np.testing.assert_array_equal(summary["t_us"], reference["t_us"])
+    gaps = compare(summary, reference)
+    print(name, gaps)
+    assert gaps["shared_detections"] >= MIN_SHARED_DETECTIONS, gaps
+    assert gaps["detection_median_m"] <= DETECTION_MEDIAN_TOLERANCE_M, gaps
+    assert gaps["impact_max_m"] <= IMPACT_TOLERANCE_M, gaps
+    assert gaps["final_impact_m"] <= FINAL_IMPACT_TOLERANCE_M, gaps
