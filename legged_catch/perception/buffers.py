@@ -17,15 +17,12 @@ class EventBuffer:
 
     def __init__(self) -> None:
         self._chunks: list[EventPacket] = []
-
-    @property
-    def last_t_us(self) -> int | None:
-        """Timestamp of the newest buffered event (None when empty)."""
-        return int(self._chunks[-1].t_us[-1]) if self._chunks else None
+        self.last_t_us: int | None = None  # newest event ever appended (kept when dropped)
 
     def append(self, packet: EventPacket) -> None:
         if len(packet):
             self._chunks.append(packet)
+            self.last_t_us = int(packet.t_us[-1])
 
     def window(self, t_start_us: int, t_end_us: int) -> EventPacket:
         """Events with t_start_us < t <= t_end_us."""
@@ -46,22 +43,32 @@ class EventBuffer:
 
 
 class ImuBuffer:
-    """Gyro samples (camera frame) for the mean angular rate over an event window."""
+    """Gyro samples (camera frame): the mean rate over an event window, and the camera's
+    cumulative rotation (the integral of the rate) for motion compensation."""
 
     def __init__(self, history_us: int) -> None:
         self._history_us = history_us
         self._t = np.zeros(0, dtype=np.int64)
         self._gyro = np.zeros((0, 3))
+        self._angle = np.zeros((0, 3))  # integral of the rate since the first sample (trapezoids)
         self.last_t_us: int | None = None
 
     def append(self, packet: ImuPacket) -> None:
         if packet.t_us.size == 0:
             return
+        # Continue the integral from the last kept sample (none: start at zero).
+        previous = self._angle[-1] if self._t.size else np.zeros(3)
+        t = np.concatenate([self._t[-1:], packet.t_us])
+        gyro = np.concatenate([self._gyro[-1:], packet.gyro])
+        steps = 0.5 * (gyro[1:] + gyro[:-1]) * (np.diff(t) * 1e-6)[:, None]
+        angle = np.vstack([previous, previous + np.cumsum(steps, axis=0)])[1 if self._t.size else 0 :]
         self._t = np.concatenate([self._t, packet.t_us])
         self._gyro = np.concatenate([self._gyro, packet.gyro])
+        self._angle = np.concatenate([self._angle, angle])
         self.last_t_us = int(self._t[-1])
         keep = self._t > self.last_t_us - self._history_us
-        self._t, self._gyro = self._t[keep], self._gyro[keep]
+        keep[-1] = True
+        self._t, self._gyro, self._angle = self._t[keep], self._gyro[keep], self._angle[keep]
 
     def mean_gyro(self, t_start_us: int, t_end_us: int) -> np.ndarray:
         """Mean rate of the samples in the window; the nearest sample if none; zero without IMU."""
@@ -72,6 +79,20 @@ class ImuBuffer:
             return self._gyro[inside].mean(axis=0)
         nearest = int(np.argmin(np.abs(self._t - t_end_us)))
         return self._gyro[nearest].copy()
+
+    def angle_at(self, t_us: np.ndarray) -> np.ndarray:
+        """(N, 3) cumulative rotation vectors at ``t_us``: interpolated between samples, extended
+        with the first / last rate outside them; zero without IMU. Differences of two are the
+        camera's rotation between the two times (to first order in the turn)."""
+        t = np.asarray(t_us, dtype=np.float64)
+        if self._t.size == 0:
+            return np.zeros((t.size, 3))
+        samples = self._t.astype(np.float64)
+        angle = np.column_stack([np.interp(t, samples, self._angle[:, k]) for k in range(3)])
+        before, after = t < samples[0], t > samples[-1]
+        angle[before] += (t[before] - samples[0])[:, None] * 1e-6 * self._gyro[0]
+        angle[after] += (t[after] - samples[-1])[:, None] * 1e-6 * self._gyro[-1]
+        return angle
 
 
 def interpolate_transform(T_a: np.ndarray, T_b: np.ndarray, alpha: float) -> np.ndarray:

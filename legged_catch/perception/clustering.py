@@ -9,7 +9,7 @@ its minimum-area rotated rectangle.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -43,6 +43,21 @@ class ObjectBox:
     rho: float  # mean smoothed rho
     bounds: tuple[int, int, int, int]  # axis-aligned x0, y0, x1, y1 (end exclusive)
     pixels: np.ndarray = field(repr=False, compare=False)  # (N, 2) float32 x, y of the cluster's pixels
+
+    def transformed(self, homography: np.ndarray) -> "ObjectBox":
+        """This box in another image of the same rays (3x3 homography of pixels, e.g. an anchor
+        frame's image into the current camera's): pixels, centre and flow mapped, the rotated
+        rect and the bounds taken again."""
+        pixels = cv2.perspectiveTransform(self.pixels.reshape(-1, 1, 2), homography).reshape(-1, 2)
+        start = np.array([self.center, (self.center[0] + self.flow[0], self.center[1] + self.flow[1])], dtype=np.float64)
+        center, moved = cv2.perspectiveTransform(start.reshape(-1, 1, 2), homography).reshape(-1, 2)
+        (_, _), (w, h), angle = cv2.minAreaRect(pixels)
+        low, high = pixels.min(axis=0), pixels.max(axis=0)
+        return replace(
+            self, center=(float(center[0]), float(center[1])), size=(float(w) + 1.0, float(h) + 1.0), angle_deg=float(angle),
+            flow=(float(moved[0] - center[0]), float(moved[1] - center[1])), pixels=pixels,
+            bounds=(int(np.floor(low[0])), int(np.floor(low[1])), int(np.floor(high[0])) + 1, int(np.floor(high[1])) + 1),
+        )
 
     @property
     def long_side(self) -> float:

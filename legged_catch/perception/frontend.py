@@ -1,7 +1,8 @@
 """The event frontend: events + IMU + odometry in, the ball's impact point in the base frame out.
 
 One :meth:`Frontend.update` runs the paper's pipeline (Sec. IV-A) on the rolling window that
-ends at the given time: motion-compensated timestamp image -> moving mask -> dense LK flow ->
+ends at the given time: motion-compensated timestamp image (kept up to date with the events
+that are new since the last update) -> moving mask -> dense LK flow ->
 DBSCAN boxes -> depth from size -> world point -> RANSAC parabola -> (optional) refit to the
 bearings with gravity fixing the scale -> impact point -> median.
 """
@@ -24,7 +25,7 @@ from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.impact import MedianImpactFilter, impact_point
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.throw import Detections, ThrowConfig, ThrowTrack
-from legged_catch.perception.timestamp_image import TimestampImager
+from legged_catch.perception.timestamp_image import TimestampImage, TimestampImager
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, RansacConfig, Trajectory, fit_trajectory
 
 
@@ -78,14 +79,15 @@ class Frontend:
     def __init__(self, config: FrontendConfig) -> None:
         self.config = config
         history_us = 4 * config.window_us
-        self._events = EventBuffer()
+        self._events = EventBuffer()  # pushed, not yet in the timestamp image
         self._imu = ImuBuffer(history_us)
         self._poses = PoseBuffer(history_us)
         self._throw = ThrowTrack(config.throw)
         self._median = MedianImpactFilter(config.throw.median_window)
         self._rng = np.random.default_rng(config.ransac.seed)
         self._imager = TimestampImager(config.camera)
-        self._previous_image: np.ndarray | None = None
+        self._imaged_until_us = -(2**62)  # events up to this time are in the timestamp image
+        self._previous_image: TimestampImage | None = None
         self._last_update_us: int | None = None
         self._trajectory: Trajectory | None = None
         self.last_boxes: list[ObjectBox] = []  # for inspection and plots
@@ -120,9 +122,11 @@ class Frontend:
             raise EventInputError(f"update times go backwards: {self._last_update_us} -> {t_end} us")
         self._last_update_us = t_end
         t_start = t_end - self.config.window_us
-        events = self._events.window(t_start, t_end)
-        self._events.drop_before(t_start)
-        box_point = self._detect(events, t_start, t_end) if len(events) >= self.config.min_events else None
+        self._imager.add(self._events.window(max(t_start, self._imaged_until_us), t_end), self._camera_angle)
+        self._events.drop_before(t_end)
+        self._imaged_until_us = t_end
+        image = self._imager.image(t_start, t_end, self._camera_angle(np.array([t_end]))[0])
+        box_point = self._detect(image, t_start, t_end) if self._imager.n_events >= self.config.min_events else None
         T_world_camera, T_world_base = self._poses.at(t_end)
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
         if self._throw.record(t_end, point_world, T_world_camera):
@@ -133,19 +137,25 @@ class Frontend:
             self._refit(detections, T_world_base)
         return self._estimate(t_end, T_world_base, detections)
 
-    def _detect(self, events, t_start: int, t_end: int) -> np.ndarray | None:
+    def _camera_angle(self, t_us: np.ndarray) -> np.ndarray:
+        """The camera's cumulative rotation (N, 3) at ``t_us``, from the gyro; zero without compensation."""
+        return self._imu.angle_at(t_us) if self.config.motion_compensation else np.zeros((len(t_us), 3))
+
+    def _detect(self, image: TimestampImage, t_start: int, t_end: int) -> np.ndarray | None:
         """Ball centre in the camera frame at ``t_end``, or None."""
         config = self.config
         gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
-        image = self._imager(events, gyro, t_start, t_end)
         mask, rho = moving_mask(image, gyro, config.segmentation)
-        previous = self._previous_image if self._previous_image is not None else image.normalised_t
-        self._previous_image = image.normalised_t
+        # Flow compares two images of one frame; after a re-anchoring (rare) there is none.
+        same_frame = self._previous_image is not None and self._previous_image.frame_id == image.frame_id
+        previous = self._previous_image.normalised_t if same_frame else image.normalised_t
+        self._previous_image = image
         if cv2.countNonZero(mask) == 0:
             self.last_boxes = []
             return None
         flow_u, flow_v = foreground_flow(previous, image.normalised_t, mask, config.flow)
-        self.last_boxes = detect_objects(mask, rho, flow_u, flow_v, config.clustering)
+        # Boxes are found in the image's (anchor) frame and measured in the current camera.
+        self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(mask, rho, flow_u, flow_v, config.clustering)]
         if not self.last_boxes:
             return None
         return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, config.depth)

@@ -1,21 +1,38 @@
 """Motion-compensated mean-timestamp image T(x) and its normalisation rho (paper Sec. IV-A).
 
-Each event's undistorted bearing is rotated by the mean gyro rate over the buffer to the end of
-the window, ``f' = (I - [w]x (t_end - t_i)) f``, and projected into the rectified image. Events
-of the static background then pile up on the same pixels from the whole window (mean timestamp
-near the window's middle), while an independently moving object leaves pixels whose mean
-timestamp is late, so ``rho = (T - mean(T)) / dT`` singles it out. The per-pixel sums are one
-scattered add per event, so the cost is linear in the number of events.
+Each event's undistorted bearing is rotated by the camera's rotation from its time to the end
+of the window and projected into the rectified image. Events of the static background then pile
+up on the same pixels from the whole window (mean timestamp near the window's middle), while an
+independently moving object leaves pixels whose mean timestamp is late, so
+``rho = (T - mean(T)) / dT`` singles it out.
+
+The window rolls by a few milliseconds per update, so :class:`TimestampImager` does each event's
+work once: an event is rotated into the frame of an *anchor* camera pose when it arrives (one
+rotation per short batch of events, the per-pixel undistortion a table lookup) and added to the
+per-pixel sums of that frame, and subtracted again when it leaves the window. An update then
+costs its new and expired events plus one pass over the image (the sums normalised). The image
+stays in the anchor frame, padded so that the view fits as the camera turns; the homography
+``to_camera`` takes its pixels into the camera at the window's end. The anchor follows the
+camera: when the camera has turned more than ``max_anchor_angle_rad`` from it, the window's
+events are rotated into a new anchor (a whole window's work, rare).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.events import EventPacket
+
+# angle_at(t_us (N,) int64) -> (N, 3) rotation vectors (rad, camera frame) of a cumulative
+# rotation: the camera turns by angle_at(b) - angle_at(a) from time a to time b.
+AngleTrack = Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -29,20 +46,18 @@ class TimestampImage:
     """
 
     normalised_t: np.ndarray  # (height, width) float32
-    event_pixel: np.ndarray  # flat pixel of each event; width * height for events warped outside
+    count: np.ndarray  # (height, width) float32 events per pixel (the imager's: valid until its next update)
     mean_of_occupied: float  # mean of normalised_t over the occupied pixels
     duration_s: float
+    # Rectified pixels of this image -> rectified pixels of the camera at the window's end (3x3
+    # homography): the image is drawn in the frame of an anchor pose of the camera.
+    to_camera: np.ndarray = field(default_factory=lambda: np.eye(3))
+    frame_id: int = 0  # images with the same id share their frame (their pixels are comparable)
 
     @property
     def mean_t_s(self) -> np.ndarray:
         """T(x) in seconds since the window start (float32, 0 where empty)."""
         return self.normalised_t * np.float32(self.duration_s)
-
-    @property
-    def count(self) -> np.ndarray:
-        """Number of (compensated) events per pixel."""
-        height, width = self.normalised_t.shape
-        return np.bincount(self.event_pixel, minlength=height * width + 1)[:-1].reshape(height, width)
 
     @property
     def occupied(self) -> np.ndarray:
@@ -63,92 +78,182 @@ class TimestampImage:
         return self.mean_of_occupied + rho
 
 
-def compensated_pixels(
-    events: EventPacket, camera: CameraModel, gyro_rad_s: np.ndarray, t_ref_us: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Rectified pixel coordinates (float32) of ``events`` rotated to time ``t_ref_us``.
+def rotation_matrix(rotation_vector: np.ndarray) -> np.ndarray:
+    """3x3 rotation of a rotation vector (axis * angle, rad)."""
+    matrix, _ = cv2.Rodrigues(np.asarray(rotation_vector, dtype=np.float64).reshape(3, 1))
+    return matrix
 
-    ``gyro_rad_s`` is the camera's angular rate in the camera frame (x right, y down, z forward).
-    """
-    pixel = events.y.astype(np.intp)
-    pixel *= camera.width
-    pixel += events.x
-    bearing = camera.normalised_complex[pixel]
-    xn, yn = bearing.real, bearing.imag
-    dt = (t_ref_us - events.t_us).astype(np.float32)
-    dt *= np.float32(1e-6)
-    wx, wy, wz = (np.float32(w) for w in np.asarray(gyro_rad_s, dtype=np.float64))
-    # f' = f - (w dt) x f for f = (xn, yn, 1), first order in the rotation; in place, because
-    # at millions of events per second the temporaries cost more than the arithmetic.
-    fz = xn * wy
-    fz -= yn * wx
-    fz *= dt
-    fz += 1.0  # 1 - dt (wx yn - wy xn)
-    fx = yn * wz
-    fx -= wy
-    fx *= dt
-    fx += xn  # xn - dt (wy - wz yn)
-    fy = xn * wz
-    fy -= wx
-    fy *= -dt
-    fy += yn  # yn - dt (wz xn - wx)
-    np.divide(fx, fz, out=fx)
-    np.divide(fy, fz, out=fy)
-    fx *= np.float32(camera.fx)
-    fx += np.float32(camera.cx)
-    fy *= np.float32(camera.fy)
-    fy += np.float32(camera.cy)
-    return fx, fy
+
+@dataclass
+class _Batch:
+    """Events rotated into the anchor frame with one rotation (their mid time's)."""
+
+    sensor_pixel: np.ndarray  # (N,) int32 flat sensor pixel, for re-anchoring
+    t_us: np.ndarray  # (N,) int64
+    angle: np.ndarray  # (3,) cumulative rotation vector at the batch's mid time
+    canvas_pixel: np.ndarray  # (N,) intp flat anchor-canvas pixel (the extra bin: outside)
 
 
 class TimestampImager:
-    """Builds :class:`TimestampImage` s for one camera, reusing one per-pixel accumulator.
+    """The rolling window's motion-compensated timestamp image, updated by what is new.
 
-    The per-pixel sums live in a preallocated complex64 image (real: sum of timestamps, imag:
-    event count), so accumulating, reading back and clearing are one random access per event
-    each and nothing of image size is allocated or zeroed per window except the result.
+    Feed events once with :meth:`add` (with the camera's cumulative rotation), then ask for the
+    window ``(t_start, t_end]`` with :meth:`image`; events at or before ``t_start`` are forgotten.
     """
 
-    def __init__(self, camera: CameraModel) -> None:
+    def __init__(self, camera: CameraModel, max_anchor_angle_rad: float = 0.05, batch_us: int = 1_000, max_anchor_age_us: int = 1_000_000) -> None:
+        if not 0 < max_anchor_angle_rad < 0.5:
+            raise ValueError(f"max_anchor_angle_rad must be in (0, 0.5), got {max_anchor_angle_rad}")
+        if batch_us <= 0 or max_anchor_age_us <= 0:
+            raise ValueError(f"batch_us and max_anchor_age_us must be positive, got {batch_us}, {max_anchor_age_us}")
         self.camera = camera
-        self._sums = np.zeros(camera.width * camera.height + 1, dtype=np.complex64)  # + one bin for outside
+        self.max_anchor_angle_rad = max_anchor_angle_rad
+        self.batch_us = batch_us
+        self.max_anchor_age_us = max_anchor_age_us
+        # The anchor image is the rectified image padded by the farthest a pixel can move when the
+        # camera turns by the largest angle: f * angle * (1 + r^2) at the image corner radius r.
+        corners = np.array([[0.0, 0.0], [camera.width, camera.height], [0.0, camera.height], [camera.width, 0.0]])
+        radius2 = float(np.max(((corners - [camera.cx, camera.cy]) / [camera.fx, camera.fy]) ** 2 @ [1.0, 1.0]))
+        self.pad_px = int(math.ceil(max(camera.fx, camera.fy) * max_anchor_angle_rad * (1.0 + radius2))) + 2
+        self._canvas_width = camera.width + 2 * self.pad_px
+        self._canvas_height = camera.height + 2 * self.pad_px
+        # The anchor's rectified image: the camera's pinhole, padded on every side.
+        self.canvas_camera = CameraModel(self._canvas_width, self._canvas_height, camera.fx, camera.fy, camera.cx + self.pad_px, camera.cy + self.pad_px)
+        n_canvas = self._canvas_width * self._canvas_height
+        # float32 sums are exact for the counts; the times are seconds since the anchor, whose age
+        # is bounded, so adding and removing them leaves errors far below a microsecond.
+        self._sums = np.zeros(n_canvas + 1, dtype=np.float32)  # + one bin for outside
+        self._counts = np.zeros(n_canvas + 1, dtype=np.float32)
+        self._batches: deque[_Batch] = deque()
+        self._anchor_angle = np.zeros(3)
+        self._anchor_t_us = 0
+        self.n_events = 0
 
-    def __call__(self, events: EventPacket, gyro_rad_s: np.ndarray, t_start_us: int, t_end_us: int) -> TimestampImage:
-        """T(x) of ``events`` in [t_start_us, t_end_us], compensated with the mean ``gyro_rad_s``."""
+    def add(self, events: EventPacket, angle_at: AngleTrack) -> None:
+        """Rotate ``events`` (newer than any added before) into the anchor frame and add them."""
+        if len(events) == 0:
+            return
+        if self.n_events == 0:  # nothing to keep: anchor at these events' start
+            self._set_anchor(int(events.t_us[0]), angle_at(events.t_us[:1])[0])
+        t = events.t_us
+        edges = np.arange(t[0], t[-1] + self.batch_us, self.batch_us)
+        cuts = np.searchsorted(t, edges[1:], side="left")
+        starts = np.concatenate([[0], cuts[:-1]])
+        keep = cuts > starts
+        starts, cuts = starts[keep], cuts[keep]
+        mids = (t[starts] + t[cuts - 1]) // 2
+        angles = angle_at(mids)
+        pixel = events.y.astype(np.int32)
+        pixel *= self.camera.width
+        pixel += events.x
+        for start, stop, angle in zip(starts, cuts, angles):
+            batch = _Batch(pixel[start:stop], t[start:stop], angle, np.empty(0, dtype=np.intp))
+            batch.canvas_pixel = self._project(batch.sensor_pixel, angle)
+            self._accumulate(batch, +1.0)
+            self._batches.append(batch)
+
+    def image(self, t_start_us: int, t_end_us: int, angle_end: np.ndarray, reanchor: bool = False) -> TimestampImage:
+        """T(x) of the events in ``(t_start_us, t_end_us]``, drawn in the anchor frame (the padded
+        :attr:`canvas_camera`; ``to_camera`` maps it into the camera at ``t_end_us``, whose
+        cumulative rotation is ``angle_end``); forgets the events at or before ``t_start_us``.
+        ``reanchor`` moves the anchor to ``t_end_us`` first. Add only events up to ``t_end_us``.
+
+        The image is not warped into the end camera: that would round every event's position a
+        second time (measured: fewer and worse detections); boxes are mapped instead.
+        """
         if t_end_us <= t_start_us:
             raise ValueError(f"window must have positive length, got [{t_start_us}, {t_end_us}] us")
-        width, height = self.camera.width, self.camera.height
-        n_pixels = width * height
-        u, v = compensated_pixels(events, self.camera, gyro_rad_s, t_end_us)
-        flat = np.rint(v, out=v).astype(np.intp)
+        self._expire(t_start_us)
+        duration_s = (t_end_us - t_start_us) * 1e-6
+        angle_end = np.asarray(angle_end, dtype=float)
+        turned = angle_end - self._anchor_angle
+        if reanchor or np.linalg.norm(turned) > self.max_anchor_angle_rad or t_end_us - self._anchor_t_us > self.max_anchor_age_us:
+            self._reanchor(t_end_us, angle_end)
+            turned = np.zeros(3)
+        shape = (self._canvas_height, self._canvas_width)
+        sums, counts = self._sums[:-1].reshape(shape), self._counts[:-1].reshape(shape)
+        # sum(t - t_start) / (count * dT), 0 where the count is 0 (empty pixels).
+        # Empty pixels hold exactly 0 in both sums (see _accumulate), so 0 / 1 keeps them 0.
+        since_start = cv2.scaleAdd(counts, np.float32((self._anchor_t_us - t_start_us) * 1e-6), sums)
+        normalised = cv2.divide(since_start, np.maximum(counts, np.float32(1.0)), scale=1.0 / duration_s)
+        occupied = cv2.countNonZero(counts)
+        mean_of_image = float(cv2.sumElems(normalised)[0] / occupied) if occupied else 0.0
+        # A ray of the anchor is R(turned) times itself in the end camera.
+        to_camera = self.camera.K @ rotation_matrix(turned).T @ np.linalg.inv(self.canvas_camera.K)
+        return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us)
+
+    def _project(self, sensor_pixel: np.ndarray, angle: np.ndarray) -> np.ndarray:
+        """Flat canvas pixel (the extra bin when outside) of events seen at cumulative ``angle``."""
+        camera = self.camera
+        # A ray seen at time b is R(angle_b - angle_anchor) times itself in the anchor camera.
+        h = rotation_matrix(angle - self._anchor_angle).astype(np.float32)
+        bearing = camera.normalised_complex[sensor_pixel]
+        xn, yn = bearing.real, bearing.imag
+        z = xn * h[2, 0]
+        z += yn * h[2, 1]
+        z += h[2, 2]
+        np.divide(np.float32(camera.fx), z, out=z)  # fx / z
+        u = xn * h[0, 0]
+        u += yn * h[0, 1]
+        u += h[0, 2]
+        u *= z
+        u += np.float32(self.canvas_camera.cx)
+        z *= np.float32(camera.fy / camera.fx)
+        v = xn * h[1, 0]
+        v += yn * h[1, 1]
+        v += h[1, 2]
+        v *= z
+        v += np.float32(self.canvas_camera.cy)
+        row = np.rint(v, out=v).astype(np.intp)
         column = np.rint(u, out=u).astype(np.intp)
         # One unsigned comparison per axis also catches negative coordinates.
-        inside = flat.view(np.uintp) < height
-        inside &= column.view(np.uintp) < width
-        flat *= width
-        flat += column
-        # Events warped out of the image go to one extra bin instead of being compacted away.
-        np.putmask(flat, ~inside, n_pixels)
-        sample = np.empty(flat.size, dtype=np.complex64)
-        np.multiply(events.t_us - t_start_us, 1.0 / (t_end_us - t_start_us), out=sample.real, casting="same_kind")
-        sample.imag = 1.0
-        np.add.at(self._sums, flat, sample)
-        # Read everything back at the events' pixels instead of scanning the image, and clear.
-        totals = self._sums[flat]
-        self._sums[flat] = 0
-        mean_at_event = totals.real / totals.imag
-        # Each occupied pixel appears count times, so weights 1/count give per-pixel averages.
-        pixel_weight = np.divide(inside, totals.imag, dtype=np.float32)
-        # Plain ufunc sums, not BLAS: a threaded BLAS dot costs milliseconds on a loaded CPU.
-        total_weight = pixel_weight.sum(dtype=np.float64)
-        weighted = pixel_weight * mean_at_event
-        mean_of_image = float(weighted.sum(dtype=np.float64) / total_weight) if total_weight > 0 else 0.0
-        image = np.zeros(n_pixels + 1, dtype=np.float32)
-        image[flat] = mean_at_event
-        return TimestampImage(
-            normalised_t=image[:n_pixels].reshape(height, width), event_pixel=flat,
-            mean_of_occupied=mean_of_image, duration_s=(t_end_us - t_start_us) * 1e-6,
-        )
+        inside = row.view(np.uintp) < self._canvas_height
+        inside &= column.view(np.uintp) < self._canvas_width
+        row *= self._canvas_width
+        row += column
+        np.putmask(row, ~inside, self._canvas_width * self._canvas_height)
+        return row
+
+    def _accumulate(self, batch: _Batch, sign: float) -> None:
+        seconds = (batch.t_us - self._anchor_t_us).astype(np.float32)
+        seconds *= np.float32(sign * 1e-6)
+        np.add.at(self._sums, batch.canvas_pixel, seconds)
+        np.add.at(self._counts, batch.canvas_pixel, np.float32(sign))
+        self.n_events += int(sign) * batch.t_us.size
+        if sign < 0:  # a pixel left empty keeps no rounding residue of its removed times
+            emptied = batch.canvas_pixel[self._counts[batch.canvas_pixel] == 0]
+            self._sums[emptied] = 0.0
+
+    def _expire(self, t_start_us: int) -> None:
+        while self._batches and self._batches[0].t_us[0] <= t_start_us:
+            batch = self._batches[0]
+            split = int(np.searchsorted(batch.t_us, t_start_us, side="right"))
+            old = _Batch(batch.sensor_pixel[:split], batch.t_us[:split], batch.angle, batch.canvas_pixel[:split])
+            self._accumulate(old, -1.0)
+            if split == batch.t_us.size:
+                self._batches.popleft()
+            else:
+                self._batches[0] = _Batch(batch.sensor_pixel[split:], batch.t_us[split:], batch.angle, batch.canvas_pixel[split:])
+
+    def _set_anchor(self, t_us: int, angle: np.ndarray) -> None:
+        self._anchor_t_us = t_us
+        self._anchor_angle = np.asarray(angle, dtype=float).copy()
+
+    def _reanchor(self, t_us: int, angle: np.ndarray) -> None:
+        """Move the anchor to the camera at ``t_us`` and rotate the kept events into it."""
+        self._sums[:] = 0.0
+        self._counts[:] = 0.0
+        self.n_events = 0
+        self._set_anchor(t_us, angle)
+        for batch in self._batches:
+            batch.canvas_pixel = self._project(batch.sensor_pixel, batch.angle)
+            self._accumulate(batch, +1.0)
+
+
+def constant_rate(gyro_rad_s: np.ndarray, t_ref_us: int) -> AngleTrack:
+    """The cumulative rotation of a camera turning at the constant ``gyro_rad_s`` (zero at ``t_ref_us``)."""
+    rate = np.asarray(gyro_rad_s, dtype=np.float64)
+    return lambda t_us: (np.asarray(t_us, dtype=np.float64) - t_ref_us)[:, None] * 1e-6 * rate
 
 
 def mean_timestamp_image(
@@ -158,9 +263,17 @@ def mean_timestamp_image(
     t_start_us: int,
     t_end_us: int,
 ) -> TimestampImage:
-    """Build T(x) of ``events`` in [t_start_us, t_end_us], compensated with the mean ``gyro_rad_s``.
+    """T(x) of ``events`` in (t_start_us, t_end_us], compensated with the constant ``gyro_rad_s``.
 
     Pass a zero rate to get the uncompensated image. For a stream of windows keep one
-    :class:`TimestampImager` instead, which reuses its accumulator.
+    :class:`TimestampImager` instead, which adds each event once.
     """
-    return TimestampImager(camera)(events, gyro_rad_s, t_start_us, t_end_us)
+    imager = TimestampImager(camera)
+    imager.add(events, constant_rate(gyro_rad_s, t_end_us))
+    canvas = imager.image(t_start_us, t_end_us, np.zeros(3), reanchor=True)  # the anchor is the end camera
+    pad = imager.pad_px
+    crop = (slice(pad, pad + camera.height), slice(pad, pad + camera.width))
+    normalised, count = np.ascontiguousarray(canvas.normalised_t[crop]), canvas.count[crop].copy()
+    occupied = cv2.countNonZero(count)
+    mean_of_image = float(cv2.sumElems(normalised)[0] / occupied) if occupied else 0.0
+    return TimestampImage(normalised, count, mean_of_image, canvas.duration_s)
