@@ -1,12 +1,15 @@
 #!/usr/bin/env python3
-"""Time the event frontend per update at 640x480 for several event rates and window lengths.
+"""Time the event frontend per update at 640x480 for several event rates (default config, 5 ms steps).
 
 The stream is the analytic test scene (camera swaying over a sharp-edged texture, a ball
 crossing the view), simulated for each rate with a texture fine enough to produce it. Each
 timed step is ``push_events`` of the newest events plus ``update`` on one core: OpenCV runs
 with ``cv2.setNumThreads(1)`` and the BLAS / OpenMP pools are limited to one thread before
 numpy loads. CPU time (``time.thread_time``) is reported next to wall time because on a shared
-machine the wall time also counts the time the process waits for a core.
+machine the wall time also counts the time the process waits for a core. The real-time
+factor is the step length over the mean CPU time per step (>= 1: the frontend keeps up).
+
+Example: PYTHONPATH=$PWD taskset -c 1 python scripts/benchmark_frontend.py --rates 0.5 2 5 24
 """
 
 from __future__ import annotations
@@ -26,16 +29,17 @@ from legged_catch.perception.ballistic_fit import BallisticFitConfig  # noqa: E4
 from legged_catch.perception.synthetic import SyntheticScene, simulate_events  # noqa: E402
 
 
-def parse_args() -> argparse.Namespace:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--rates", type=float, nargs="+", default=[0.5, 2.0, 5.0], help="event rates in Mev/s")
-    parser.add_argument("--windows-ms", type=float, nargs="+", default=[10.0, 35.0], help="event window lengths")
+    parser.add_argument("--rates", type=float, nargs="+", default=[0.5, 2.0, 5.0, 24.0], help="event rates in Mev/s")
+    parser.add_argument("--windows-ms", type=float, nargs="+", default=[FrontendConfig.window_us * 1e-3], help="event window lengths (default: the frontend's)")
     parser.add_argument("--step-ms", type=float, default=5.0, help="time between updates (200 Hz reference)")
     parser.add_argument("--duration-s", type=float, default=0.25, help="simulated stream length")
     parser.add_argument("--gyro", type=float, nargs=3, default=[0.05, 0.12, 0.03], help="camera rate (rad/s, camera frame): body sway")
     parser.add_argument("--gravity-fit", choices=("on", "off"), default="on" if BallisticFitConfig.enabled else "off", help="refit to the bearings with gravity (perception/ballistic_fit.py)")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
-    return parser.parse_args()
+    parser.add_argument("--scale", type=float, default=1.0, help="camera resolution relative to 640x480 (small for a quick check)")
+    return parser.parse_args(argv)
 
 
 def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float, probes: dict):
@@ -43,7 +47,7 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float,
 
     ``probes`` caches the streams simulated per texture frequency, shared between rates.
     """
-    print(f"simulating {args.duration_s:.2f} s at 640x480 for {rate_ev_s / 1e6:.1f} Mev/s ...", flush=True)
+    print(f"simulating {args.duration_s:.2f} s at {camera.width}x{camera.height} for {rate_ev_s / 1e6:.1f} Mev/s ...", flush=True)
     scene = SyntheticScene(
         camera, duration_s=args.duration_s, gyro_rad_s=tuple(args.gyro),
         ball_p0=(-1.2, -0.2, 2.5), ball_v0=(6.0, 0.5, -1.0), gravity=(0.0, 9.81, 0.0), step_s=5e-4,
@@ -102,26 +106,42 @@ def time_updates(events, window_us: int, step_us: int, camera: CameraModel, grav
     return np.asarray(wall), np.asarray(cpu), np.asarray(detected)
 
 
-def main() -> None:
-    args = parse_args()
+def benchmark_camera(scale: float) -> CameraModel:
+    """The reference DVXplorer calibration, scaled in resolution."""
+    if not 0 < scale <= 1:
+        raise SystemExit(f"--scale must be in (0, 1], got {scale}")
+    c = CameraModel.dvxplorer_reference()
+    return CameraModel(round(c.width * scale), round(c.height * scale), c.fx * scale, c.fy * scale, c.cx * scale, c.cy * scale, c.dist)
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    """Run the benchmark, print its table and return its rows."""
+    args = parse_args(argv)
     cv2.setNumThreads(args.threads)
-    camera = CameraModel.dvxplorer_reference()
+    camera = benchmark_camera(args.scale)
     rows, probes = [], {}
+    step_ms = args.step_ms
     for rate in args.rates:
         events = make_stream(args, camera, rate * 1e6, probes)
         print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         for window_ms in args.windows_ms:
-            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(args.step_ms * 1e3), camera, args.gravity_fit == "on")
-            cpu_ms, wall_ms = np.median(cpu) * 1e3, np.median(wall) * 1e3
-            detected_ms = np.median(cpu[detected]) * 1e3 if detected.any() else float("nan")
-            rows.append((events.rate_ev_s / 1e6, window_ms, events.rate_ev_s * window_ms * 1e-3, cpu_ms, np.percentile(cpu, 90) * 1e3,
-                         detected_ms, wall_ms, cpu_ms / window_ms, detected.mean(), cpu.size))
-            print(f"  {rate:.1f} Mev/s, {window_ms:.0f} ms window: median CPU {cpu_ms:.2f} ms, wall {wall_ms:.2f} ms", flush=True)
-    print()
-    print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p90 ms | CPU median, ball found ms | wall median ms | CPU median / window | ball found | updates |")
+            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(step_ms * 1e3), camera, args.gravity_fit == "on")
+            row = {
+                "rate_mev_s": events.rate_ev_s / 1e6, "window_ms": window_ms, "events_per_window": events.rate_ev_s * window_ms * 1e-3,
+                "cpu_median_ms": np.median(cpu) * 1e3, "cpu_p95_ms": np.percentile(cpu, 95) * 1e3,
+                "cpu_median_found_ms": np.median(cpu[detected]) * 1e3 if detected.any() else float("nan"),
+                "wall_median_ms": np.median(wall) * 1e3, "real_time_factor": step_ms / (np.mean(cpu) * 1e3),
+                "found": detected.mean(), "updates": cpu.size,
+            }
+            rows.append(row)
+            print(f"  {rate:.1f} Mev/s, {window_ms:.0f} ms window: median CPU {row['cpu_median_ms']:.2f} ms, p95 {row['cpu_p95_ms']:.2f} ms", flush=True)
+    print(f"\n{camera.width}x{camera.height}, a step every {step_ms:g} ms, CPU time per step (push_events + update) on one thread")
+    print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p95 ms | CPU median, ball found ms | wall median ms | real-time factor | ball found | updates |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for rate, window_ms, n_events, cpu_ms, p90_ms, detected_ms, wall_ms, ratio, found, n in rows:
-        print(f"| {rate:.1f} | {window_ms:.0f} | {n_events:.0f} | {cpu_ms:.2f} | {p90_ms:.2f} | {detected_ms:.2f} | {wall_ms:.2f} | {ratio:.3f} | {found:.0%} | {n} |")
+    for r in rows:
+        print(f"| {r['rate_mev_s']:.1f} | {r['window_ms']:.0f} | {r['events_per_window']:.0f} | {r['cpu_median_ms']:.2f} | {r['cpu_p95_ms']:.2f} | {r['cpu_median_found_ms']:.2f} |"
+              f" {r['wall_median_ms']:.2f} | {r['real_time_factor']:.2f} | {r['found']:.0%} | {r['updates']} |")
+    return rows
 
 
 if __name__ == "__main__":
