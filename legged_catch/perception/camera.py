@@ -15,6 +15,11 @@ import cv2
 import numpy as np
 
 
+# Focal length (px) of the paper's 640x480 DVXplorer calibration: pixel thresholds of the
+# frontend's configs are given at this focal length and scaled to the camera's (angles).
+REFERENCE_FOCAL_PX = 593.24
+
+
 @dataclass(frozen=True)
 class CameraModel:
     """Intrinsics (pixels) and OpenCV distortion ``(k1, k2, p1, p2[, k3[, k4, k5, k6]])``.
@@ -54,6 +59,18 @@ class CameraModel:
     def focal_length(self) -> float:
         """Mean focal length in pixels (used for depth from size)."""
         return 0.5 * (self.fx + self.fy)
+
+    @classmethod
+    def pinhole(cls, width: int, height: int, horizontal_fov_deg: float) -> "CameraModel":
+        """An undistorted camera of the given horizontal field of view, principal point centred."""
+        if not 0.0 < horizontal_fov_deg < 180.0:
+            raise ValueError(f"horizontal_fov_deg must be in (0, 180), got {horizontal_fov_deg}")
+        focal = 0.5 * width / np.tan(np.radians(0.5 * horizontal_fov_deg))
+        return cls(width, height, focal, focal, 0.5 * width, 0.5 * height)
+
+    def pixels_per_reference_pixel(self, reference_focal_px: float = REFERENCE_FOCAL_PX) -> float:
+        """How many of this camera's pixels span the angle of one pixel at ``reference_focal_px``."""
+        return self.focal_length / reference_focal_px
 
     def undistort_points(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Normalised undistorted coordinates (N, 2) of distorted pixel coordinates."""

@@ -30,6 +30,11 @@ class ClusteringConfig:
     min_samples: int = 1
     max_components: int = 64  # keep the largest blobs only, bounding the pairwise cost
 
+    def scaled(self, pixels_per_pixel: float) -> "ClusteringConfig":
+        """The cost for a camera with ``pixels_per_pixel`` of its pixels per one of these: gaps and
+        flows (pixels) weigh less by that factor, so that eps means the same angles."""
+        return replace(self, weight_position=self.weight_position / pixels_per_pixel, weight_flow=self.weight_flow / pixels_per_pixel)
+
 
 @dataclass(frozen=True)
 class ObjectBox:

@@ -17,7 +17,7 @@ centre stay selectable.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import cv2
@@ -42,7 +42,12 @@ class DepthConfig:
     # midway across the motion.
     centre: Literal["box", "leading_edge"] = "leading_edge"
     min_size_px: float = 16.0  # reference: smaller boxes (beyond ~4 m) are too noisy
-    border_px: int = 2  # boxes touching the image border show a cut ball
+    border_px: float = 2.0  # boxes touching the image border show a cut ball
+
+    def scaled(self, pixels_per_pixel: float) -> "DepthConfig":
+        """The pixel thresholds for a camera with ``pixels_per_pixel`` of its pixels per one of these."""
+        return replace(self, min_flow_px=self.min_flow_px * pixels_per_pixel, min_size_px=self.min_size_px * pixels_per_pixel,
+                       border_px=self.border_px * pixels_per_pixel)
 
     def __post_init__(self) -> None:
         if self.size_estimator not in ("across_motion", "long_side", "short_side"):

@@ -9,7 +9,7 @@ processed, which keeps the cost independent of the image size.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -24,6 +24,12 @@ class FlowConfig:
     postfilter_px: int = 15
     roi_std: float = 2.5
     min_determinant: float = 1e-9
+
+    def scaled(self, pixels_per_pixel: float) -> "FlowConfig":
+        """The filter sizes for a camera with ``pixels_per_pixel`` of its pixels per one of these (odd, >= 3)."""
+        def odd(size: int) -> int:
+            return max(3, 2 * int(round((size * pixels_per_pixel - 1) / 2)) + 1)
+        return replace(self, prefilter_px=odd(self.prefilter_px), window_px=odd(self.window_px), postfilter_px=odd(self.postfilter_px))
 
     @property
     def margin_px(self) -> int:

@@ -17,7 +17,7 @@ import numpy as np
 from legged_catch.perception.acceptance import AcceptanceConfig, rejection_reason
 from legged_catch.perception.ballistic_fit import BallisticFitConfig, fit_ballistic
 from legged_catch.perception.buffers import EventBuffer, ImuBuffer, PoseBuffer
-from legged_catch.perception.camera import CameraModel
+from legged_catch.perception.camera import REFERENCE_FOCAL_PX, CameraModel
 from legged_catch.perception.clustering import ClusteringConfig, ObjectBox, detect_objects
 from legged_catch.perception.depth import DepthConfig, ball_in_camera
 from legged_catch.perception.events import EventInputError, check_transform, make_event_packet, make_imu_packet
@@ -47,6 +47,11 @@ class FrontendConfig:
     ballistic: BallisticFitConfig = field(default_factory=BallisticFitConfig)
     throw: ThrowConfig = field(default_factory=ThrowConfig)
     acceptance: AcceptanceConfig = field(default_factory=AcceptanceConfig)
+    # The pixel thresholds of flow, clustering and depth (filter sizes, DBSCAN gap and flow,
+    # size gate, border margin) are given at this focal length and scaled to the camera's, so
+    # that they mean the same angles with any lens. None: use them as pixels of this camera.
+    # (The segmentation's 3-7 px kernels stay pixels: they clean the image at pixel scale.)
+    thresholds_at_focal_px: float | None = REFERENCE_FOCAL_PX
 
     def __post_init__(self) -> None:
         if not isinstance(self.camera, CameraModel):
@@ -55,6 +60,13 @@ class FrontendConfig:
             raise ValueError(f"ball_diameter must be positive (metres), got {self.ball_diameter}")
         if self.window_us <= 0:
             raise ValueError(f"window_us must be positive, got {self.window_us}")
+        if self.thresholds_at_focal_px is not None and not self.thresholds_at_focal_px > 0:
+            raise ValueError(f"thresholds_at_focal_px must be positive or None, got {self.thresholds_at_focal_px}")
+
+    @property
+    def pixels_per_threshold_pixel(self) -> float:
+        """This camera's pixels per pixel of the configured thresholds."""
+        return 1.0 if self.thresholds_at_focal_px is None else self.camera.pixels_per_reference_pixel(self.thresholds_at_focal_px)
 
 
 @dataclass(frozen=True)
@@ -78,6 +90,8 @@ class Frontend:
 
     def __init__(self, config: FrontendConfig) -> None:
         self.config = config
+        scale = config.pixels_per_threshold_pixel
+        self._flow, self._clustering, self._depth = config.flow.scaled(scale), config.clustering.scaled(scale), config.depth.scaled(scale)
         history_us = 4 * config.window_us
         self._events = EventBuffer()  # pushed, not yet in the timestamp image
         self._imu = ImuBuffer(history_us)
@@ -153,12 +167,12 @@ class Frontend:
         if cv2.countNonZero(mask) == 0:
             self.last_boxes = []
             return None
-        flow_u, flow_v = foreground_flow(previous, image.normalised_t, mask, config.flow)
+        flow_u, flow_v = foreground_flow(previous, image.normalised_t, mask, self._flow)
         # Boxes are found in the image's (anchor) frame and measured in the current camera.
-        self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(mask, rho, flow_u, flow_v, config.clustering)]
+        self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(mask, rho, flow_u, flow_v, self._clustering)]
         if not self.last_boxes:
             return None
-        return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, config.depth)
+        return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, self._depth)
 
     def _refit(self, detections: Detections, T_world_base: np.ndarray) -> None:
         """Fit the throw's detections; publish the fit and its impact only when plausible."""

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from legged_catch.perception import Frontend, FrontendConfig
+from legged_catch.perception import CameraModel, Frontend, FrontendConfig
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.synthetic import SyntheticScene, simulate_events
 from tests.perception.scenes import ROTATION_RAD_S, TEST_CAMERA
@@ -30,20 +30,23 @@ THROWS = {
     "sideways": ((1.2, 2.5, 0.3), (-6.0, 0.0, 1.5), ROTATION_RAD_S),
     "sideways_fast_sway": ((1.2, 2.5, 0.3), (-6.0, 0.0, 1.5), tuple(3.0 * w for w in ROTATION_RAD_S)),
 }
+# Not recorded: the same throw 1 m closer to the camera, for lenses with fewer pixels per degree.
+WIDE_LENS_THROW = ((1.2, 1.5, 0.3), (-6.0, 0.0, 1.5), ROTATION_RAD_S)
 
 
-def throw_scene(name: str, duration_s: float = 0.3) -> SyntheticScene:
+def throw_scene(name: str, duration_s: float = 0.3, camera: CameraModel = TEST_CAMERA) -> SyntheticScene:
     """The synthetic scene of throw ``name`` (world positions turned into the c0 camera frame)."""
-    p0, v0, gyro = THROWS[name]
+    p0, v0, gyro = WIDE_LENS_THROW if name == "wide_lens" else THROWS[name]
     return SyntheticScene(
-        TEST_CAMERA, duration_s=duration_s, gyro_rad_s=gyro, ball_p0=tuple(R_WORLD_C0.T @ np.asarray(p0)),
+        camera, duration_s=duration_s, gyro_rad_s=gyro, ball_p0=tuple(R_WORLD_C0.T @ np.asarray(p0)),
         ball_v0=tuple(R_WORLD_C0.T @ np.asarray(v0)), gravity=tuple(R_WORLD_C0.T @ GRAVITY), step_s=5e-4,
     )
 
 
 def test_frontend_config(**overrides) -> FrontendConfig:
-    """The half-VGA test camera: the 10 cm ball is 12 px wide at 2.5 m, below the VGA size gate."""
-    return FrontendConfig(camera=TEST_CAMERA, ball_diameter=0.10, depth=DepthConfig(min_size_px=8), **overrides)
+    """The half-VGA test camera with the thresholds of the recorded runs: pixels as given (the
+    10 cm ball is 12 px wide at 2.5 m, so the size gate is 8 px)."""
+    return FrontendConfig(camera=TEST_CAMERA, ball_diameter=0.10, depth=DepthConfig(min_size_px=8), thresholds_at_focal_px=None, **overrides)
 
 
 test_frontend_config.__test__ = False  # a helper, not a test
