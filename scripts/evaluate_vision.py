@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.replay import ReplayResult, replay
+from legged_catch.eventsim.event_model import EventModelConfig
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
@@ -64,15 +65,32 @@ def parse_args() -> argparse.Namespace:
     gravity.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy"), default=BallisticFitConfig.loss, help="robust loss of the refit")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
     parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
+    sensor = parser.add_argument_group("simulated sensor (throws simulated here; --data recordings keep theirs)")
+    sensor.add_argument("--speed-min", type=float, default=MIN_SPEED, help="slowest release speed of every cell, m/s")
+    sensor.add_argument("--hfov-deg", type=float, default=None, help="horizontal field of view of an undistorted lens (default: the reference DVXplorer lens, about 57 deg)")
+    sensor.add_argument("--noise-rate-hz", type=float, default=EventModelConfig.noise_rate_hz, help="background activity per pixel (0.5 Hz = 150 kev/s at 640x480)")
+    sensor.add_argument("--hot-pixel-fraction", type=float, default=EventModelConfig.hot_pixel_fraction, help="share of pixels that fire on their own")
+    sensor.add_argument("--hot-pixel-rate-hz", type=float, default=EventModelConfig.hot_pixel_rate_hz, help="rate of each hot pixel")
     return parser.parse_args()
 
 
-def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float, save: Path | None):
-    """Yield ([cell index], recording) for per_cell fresh throws in each cell (saved as cell<i>_seed<s>.npz)."""
+def simulation_config(args: argparse.Namespace) -> SimulationConfig:
+    """The simulator with the sensor the options ask for."""
     base = SimulationConfig()
-    base = replace(base, ego_motion=base.ego_motion.scaled(ego_motion_scale))
+    camera = base.camera
+    if args.hfov_deg is not None:
+        if not 10.0 < args.hfov_deg < 170.0:
+            raise SystemExit(f"--hfov-deg must be in (10, 170), got {args.hfov_deg}")
+        focal = 0.5 * camera.width / np.tan(np.radians(0.5 * args.hfov_deg))
+        camera = replace(camera, fx=focal, fy=focal, cx=0.5 * camera.width, cy=0.5 * camera.height, dist=(0.0, 0.0, 0.0, 0.0, 0.0))
+    event_model = replace(base.event_model, noise_rate_hz=args.noise_rate_hz, hot_pixel_fraction=args.hot_pixel_fraction, hot_pixel_rate_hz=args.hot_pixel_rate_hz)
+    return replace(base, camera=camera, event_model=event_model, ego_motion=base.ego_motion.scaled(args.ego_motion_scale))
+
+
+def simulated_recordings(cells, per_cell: int, seed: int, base: SimulationConfig, speed_min: float, save: Path | None):
+    """Yield ([cell index], recording) for per_cell fresh throws in each cell (saved as cell<i>_seed<s>.npz)."""
     for index, cell in enumerate(cells):
-        config = replace(base, throw=replace(base.throw, speed_range=(MIN_SPEED, cell.speed_max), deviation_max=cell.deviation_max))
+        config = replace(base, throw=replace(base.throw, speed_range=(speed_min, cell.speed_max), deviation_max=cell.deviation_max))
         for offset in range(per_cell):
             recording, _ = simulate_throw(config, seed + index * per_cell + offset)
             if save is not None:
@@ -122,7 +140,7 @@ def main() -> None:
     cells = PAPER_TABLE
     ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px,
                                    depth_noise_sigma=args.depth_noise_sigma, depth_far_sigma=args.depth_far_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
-    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, args.ego_motion_scale, args.save)
+    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, simulation_config(args), args.speed_min, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
     rows = []
@@ -165,6 +183,8 @@ def main() -> None:
             f"{label:>14} {s['mean_final_error_m']:>10.3f} {s['median_final_error_m']:>9.3f} {s['no_estimate']:>5} {100 * s['estimate_success_fraction']:>9.1f}"
             f" {s['first_estimate_delay_s']:>11.3f} {s['processing_ms_mean']:>6.1f} {s['processing_ms_p95']:>7.1f}"
         )
+    print(f"{'all':>14} {overall['mean_final_error_m']:>10.3f} {overall['median_final_error_m']:>9.3f} {overall['no_estimate']:>5} {100 * overall['estimate_success_fraction']:>9.1f}"
+          f" {overall['first_estimate_delay_s']:>11.3f} {overall['processing_ms_mean']:>6.1f} {overall['processing_ms_p95']:>7.1f}   success {100 * overall['success']:.1f} % of {overall['throws']}")
     print(f"simulation {simulate_s:.0f} s, frontend replay {frontend_s:.0f} s ({len(rows)} throws)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -31,11 +31,17 @@ class EventModelConfig:
     refractory_s: float = 0.5e-3
     log_eps: float = 1e-3  # L = log(eps + I), I the linear intensity in [0, 1]
     noise_rate_hz: float = 0.3  # background events per pixel per second
+    # Hot pixels: a fixed random set of pixels that fire on their own at a high rate (real
+    # sensors have a few per thousand); none by default.
+    hot_pixel_fraction: float = 0.0
+    hot_pixel_rate_hz: float = 50.0
 
     def __post_init__(self) -> None:
         for name in ("contrast_threshold_pos", "contrast_threshold_neg", "min_threshold", "log_eps"):
             require_positive(f"event model {name}", getattr(self, name))
-        for name in ("threshold_std", "refractory_s", "noise_rate_hz"):
+        if not 0.0 <= self.hot_pixel_fraction <= 1.0:
+            raise ValueError(f"event model hot_pixel_fraction must be in [0, 1], got {self.hot_pixel_fraction}")
+        for name in ("threshold_std", "refractory_s", "noise_rate_hz", "hot_pixel_rate_hz"):
             require_non_negative(f"event model {name}", getattr(self, name))
 
 
@@ -69,6 +75,9 @@ class EventModel:
         self._started = False
         self._chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         self.sample_count = 0
+        n_hot = int(round(config.hot_pixel_fraction * width * height))
+        # Drawn only when asked for, so that the default sensor's random stream is unchanged.
+        self.hot_pixels = rng.choice(width * height, n_hot, replace=False) if n_hot else np.zeros(0, dtype=np.int64)
 
     def log_intensity(self, intensity: np.ndarray) -> np.ndarray:
         """The sensor's log response to linear intensity."""
@@ -141,7 +150,18 @@ class EventModel:
         )
 
     def background_noise(self, start: float, stop: float) -> None:
-        """Add Poisson background-activity events (random polarity) over [start, stop)."""
+        """Add Poisson background-activity events (random polarity) and the hot pixels' events over [start, stop)."""
+        if self.hot_pixels.size:
+            counts = self._rng.poisson(self.config.hot_pixel_rate_hz * max(stop - start, 0.0), self.hot_pixels.size)
+            pixel = np.repeat(self.hot_pixels, counts)
+            self._chunks.append(
+                (
+                    (pixel % self.width).astype(np.uint16),
+                    (pixel // self.width).astype(np.uint16),
+                    self._rng.uniform(start, stop, pixel.size),
+                    self._rng.choice(np.array([-1, 1], dtype=np.int8), pixel.size),
+                )
+            )
         expected = self.config.noise_rate_hz * self.width * self.height * max(stop - start, 0.0)
         count = self._rng.poisson(expected)
         self._chunks.append(

@@ -23,6 +23,7 @@ from legged_catch.perception.depth import DepthConfig, ball_in_camera
 from legged_catch.perception.events import EventInputError, check_transform, make_event_packet, make_imu_packet
 from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.impact import MedianImpactFilter, impact_point
+from legged_catch.perception.noise import NoiseFilterConfig
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.throw import Detections, ThrowConfig, ThrowTrack
 from legged_catch.perception.timestamp_image import TimestampImage, TimestampImager
@@ -47,6 +48,7 @@ class FrontendConfig:
     ballistic: BallisticFitConfig = field(default_factory=BallisticFitConfig)
     throw: ThrowConfig = field(default_factory=ThrowConfig)
     acceptance: AcceptanceConfig = field(default_factory=AcceptanceConfig)
+    noise_filter: NoiseFilterConfig = field(default_factory=NoiseFilterConfig)
     # The pixel thresholds of flow, clustering and depth (filter sizes, DBSCAN gap and flow,
     # size gate, border margin) are given at this focal length and scaled to the camera's, so
     # that they mean the same angles with any lens. None: use them as pixels of this camera.
@@ -99,7 +101,7 @@ class Frontend:
         self._throw = ThrowTrack(config.throw)
         self._median = MedianImpactFilter(config.throw.median_window)
         self._rng = np.random.default_rng(config.ransac.seed)
-        self._imager = TimestampImager(config.camera)
+        self._imager = TimestampImager(config.camera, noise_filter=config.noise_filter)
         self._imaged_until_us = -(2**62)  # events up to this time are in the timestamp image
         self._previous_image: TimestampImage | None = None
         self._last_update_us: int | None = None

@@ -37,6 +37,11 @@ class SyntheticScene:
     contrast_threshold: float = 0.2
     step_s: float = 2.5e-4
     seed: int = 0
+    # Sensor noise: background activity per pixel (1 Hz = 300 kev/s at 640x480) and a fixed
+    # share of hot pixels firing at their own rate, both of random polarity.
+    noise_rate_hz: float = 0.0
+    hot_pixel_fraction: float = 0.0
+    hot_pixel_rate_hz: float = 50.0
 
     def camera_rotation(self, t_s: float) -> np.ndarray:
         """R_c0_c(t): rotation from the camera frame at ``t_s`` to the c0 frame."""
@@ -107,6 +112,16 @@ class _Renderer:
         return np.log(1e-3 + intensity.astype(np.float64))
 
 
+def _noise_events(scene: SyntheticScene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Background-activity and hot-pixel events (flat pixel, time in s, polarity) of ``scene``."""
+    rng = np.random.default_rng(scene.seed + 1)
+    n_pixels = scene.camera.width * scene.camera.height
+    background = rng.integers(0, n_pixels, rng.poisson(scene.noise_rate_hz * n_pixels * scene.duration_s))
+    hot = rng.choice(n_pixels, int(round(scene.hot_pixel_fraction * n_pixels)), replace=False)
+    pixel = np.concatenate([background, np.repeat(hot, rng.poisson(scene.hot_pixel_rate_hz * scene.duration_s, hot.size))])
+    return pixel, rng.uniform(0.0, scene.duration_s, pixel.size), rng.choice(np.array([-1, 1], dtype=np.int8), pixel.size)
+
+
 def simulate_events(scene: SyntheticScene) -> SyntheticEvents:
     """Events of ``scene`` from t = 0 to ``duration_s``, sorted by time."""
     renderer = _Renderer(scene)
@@ -134,9 +149,13 @@ def simulate_events(scene: SyntheticScene) -> SyntheticEvents:
             polarities.append(np.repeat(sign, counts).astype(np.int8))
             reference[fired] += sign * counts * threshold
         previous = current
-    pixel = np.concatenate(pixels) if pixels else np.zeros(0, dtype=np.int64)
-    t_us = np.rint(np.concatenate(times) * 1e6).astype(np.int64) if times else np.zeros(0, dtype=np.int64)
-    p = np.concatenate(polarities) if polarities else np.zeros(0, dtype=np.int8)
+    noise = _noise_events(scene)
+    pixels.append(noise[0])
+    times.append(noise[1])
+    polarities.append(noise[2])
+    pixel = np.concatenate(pixels)
+    t_us = np.rint(np.concatenate(times) * 1e6).astype(np.int64)
+    p = np.concatenate(polarities)
     order = np.argsort(t_us, kind="stable")
     width = scene.camera.width
     return SyntheticEvents(

@@ -29,6 +29,7 @@ import numpy as np
 
 from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.events import EventPacket
+from legged_catch.perception.noise import NoiseFilterConfig, neighbour_support
 
 # angle_at(t_us (N,) int64) -> (N, 3) rotation vectors (rad, camera frame) of a cumulative
 # rotation: the camera turns by angle_at(b) - angle_at(a) from time a to time b.
@@ -101,7 +102,8 @@ class TimestampImager:
     window ``(t_start, t_end]`` with :meth:`image`; events at or before ``t_start`` are forgotten.
     """
 
-    def __init__(self, camera: CameraModel, max_anchor_angle_rad: float = 0.05, batch_us: int = 1_000, max_anchor_age_us: int = 1_000_000) -> None:
+    def __init__(self, camera: CameraModel, max_anchor_angle_rad: float = 0.05, batch_us: int = 1_000, max_anchor_age_us: int = 1_000_000,
+                 noise_filter: NoiseFilterConfig = NoiseFilterConfig(min_support=0)) -> None:
         if not 0 < max_anchor_angle_rad < 0.5:
             raise ValueError(f"max_anchor_angle_rad must be in (0, 0.5), got {max_anchor_angle_rad}")
         if batch_us <= 0 or max_anchor_age_us <= 0:
@@ -110,6 +112,8 @@ class TimestampImager:
         self.max_anchor_angle_rad = max_anchor_angle_rad
         self.batch_us = batch_us
         self.max_anchor_age_us = max_anchor_age_us
+        self.noise_filter = noise_filter
+        self.n_rejected = 0  # new events the noise filter dropped, since the start
         # The anchor image is the rectified image padded by the farthest a pixel can move when the
         # camera turns by the largest angle: f * angle * (1 + r^2) at the image corner radius r.
         corners = np.array([[0.0, 0.0], [camera.width, camera.height], [0.0, camera.height], [camera.width, 0.0]])
@@ -146,11 +150,26 @@ class TimestampImager:
         pixel = events.y.astype(np.int32)
         pixel *= self.camera.width
         pixel += events.x
+        new = []
         for start, stop, angle in zip(starts, cuts, angles):
             batch = _Batch(pixel[start:stop], t[start:stop], angle, np.empty(0, dtype=np.intp))
             batch.canvas_pixel = self._project(batch.sensor_pixel, angle)
             self._accumulate(batch, +1.0)
-            self._batches.append(batch)
+            new.append(batch)
+        if self.noise_filter.min_support > 0:
+            new = [self._drop_isolated(batch) for batch in new]  # after all are added: they support each other
+        self._batches.extend(batch for batch in new if batch.t_us.size)
+
+    def _drop_isolated(self, batch: _Batch) -> _Batch:
+        """``batch`` without (and its sums without) the events the noise filter rejects."""
+        support = neighbour_support(self._counts, batch.canvas_pixel, self._canvas_width)
+        isolated = support < self.noise_filter.min_support
+        if not isolated.any():
+            return batch
+        self._accumulate(_Batch(batch.sensor_pixel[isolated], batch.t_us[isolated], batch.angle, batch.canvas_pixel[isolated]), -1.0)
+        self.n_rejected += int(isolated.sum())
+        kept = ~isolated
+        return _Batch(batch.sensor_pixel[kept], batch.t_us[kept], batch.angle, batch.canvas_pixel[kept])
 
     def image(self, t_start_us: int, t_end_us: int, angle_end: np.ndarray, reanchor: bool = False) -> TimestampImage:
         """T(x) of the events in ``(t_start_us, t_end_us]``, drawn in the anchor frame (the padded

@@ -60,6 +60,18 @@ def test_background_noise_rate_and_balance():
     assert np.all(np.diff(events.t) >= 0)
 
 
+def test_hot_pixels_fire_at_their_rate():
+    model = EventModel(EventModelConfig(noise_rate_hz=0.0, hot_pixel_fraction=0.01, hot_pixel_rate_hz=40.0), 200, 100, np.random.default_rng(1))
+    model.start(0.0, np.full((100, 200), 0.5))
+    model.background_noise(0.0, 2.0)
+    events = model.events()
+    pixels = np.unique(events.y.astype(int) * 200 + events.x)
+    assert pixels.size == 200 and set(pixels) == set(model.hot_pixels.tolist())  # 1 % of 20000 pixels
+    assert len(events) == pytest.approx(200 * 40.0 * 2.0, rel=0.05)
+    with pytest.raises(ValueError, match="hot_pixel_fraction"):
+        EventModelConfig(hot_pixel_fraction=1.5)
+
+
 def test_samples_out_of_order_or_of_the_wrong_shape_are_refused():
     model = _one_pixel(EXACT, 0.2)
     model.add_sample(0.01, np.array([[0.3]]), (0, 0, 1, 1))
