@@ -22,9 +22,10 @@ import numpy as np
 from tqdm import tqdm
 
 from legged_catch.eventsim.recording import Recording
-from legged_catch.eventsim.replay import ReplayResult, replay
+from legged_catch.eventsim.replay import NET_RADIUS, ReplayResult, replay
 from legged_catch.eventsim.event_model import EventModelConfig
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
+from legged_catch.perception.acceptance import AcceptanceConfig
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
@@ -63,6 +64,14 @@ def parse_args() -> argparse.Namespace:
     gravity.add_argument("--depth-far-sigma", type=float, default=BallisticFitConfig.depth_far_sigma, help="relative noise of ranges that read farther than the fit")
     gravity.add_argument("--depth-bias-sigma", type=float, default=BallisticFitConfig.depth_bias_sigma, help="prior on the relative size bias shared by a throw's detections")
     gravity.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy"), default=BallisticFitConfig.loss, help="robust loss of the refit")
+    gates = parser.add_argument_group("publication gates (perception/acceptance.py) and the size gate")
+    gates.add_argument("--min-inliers", type=int, default=AcceptanceConfig.min_inliers, help="RANSAC inliers a published fit needs")
+    gates.add_argument("--min-span-s", type=float, default=AcceptanceConfig.min_span_s, help="time between its first and last inlier")
+    gates.add_argument("--early-max-impact-sigma-m", type=float, default=AcceptanceConfig.early_max_impact_sigma_m, help="publish a refit with fewer inliers when its impact std is this small (0: off)")
+    gates.add_argument("--early-min-inliers", type=int, default=AcceptanceConfig.early_min_inliers, help="inliers an early fit needs")
+    gates.add_argument("--early-min-span-s", type=float, default=AcceptanceConfig.early_min_span_s, help="time an early fit's inliers span")
+    gates.add_argument("--min-size-px", type=float, default=DepthConfig.min_size_px, help="smallest ball box (pixels at the reference focal length)")
+    parser.add_argument("--lead-speed-min", type=float, default=10.0, help="report the lead of the first usable estimate over throws at least this fast, m/s")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
     parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
     sensor = parser.add_argument_group("simulated sensor (throws simulated here; --data recordings keep theirs)")
@@ -114,6 +123,15 @@ def stored_recordings(folder: Path, cells):
         yield inside, recording
 
 
+def first_lead_s(result: ReplayResult, usable: bool) -> float:
+    """Time from the first estimate (usable: within the net radius) to the ball's crossing (NaN: none)."""
+    ok = result.before_crossing & np.isfinite(result.errors) & (result.update_t_us >= result.release_t_us)
+    if usable:
+        ok &= result.errors < NET_RADIUS
+    first = np.flatnonzero(ok)
+    return float(result.crossing_t_us - result.update_t_us[first[0]]) * 1e-6 if first.size else float("nan")
+
+
 def summarise(results: list[ReplayResult]) -> dict:
     finals = np.array([r.final_error for r in results])
     finite = finals[np.isfinite(finals)]
@@ -140,6 +158,8 @@ def main() -> None:
     cells = PAPER_TABLE
     ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px,
                                    depth_noise_sigma=args.depth_noise_sigma, depth_far_sigma=args.depth_far_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
+    acceptance = AcceptanceConfig(min_inliers=args.min_inliers, min_span_s=args.min_span_s, early_max_impact_sigma_m=args.early_max_impact_sigma_m,
+                                  early_min_inliers=args.early_min_inliers, early_min_span_s=args.early_min_span_s)
     source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, simulation_config(args), args.speed_min, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
@@ -149,7 +169,8 @@ def main() -> None:
     for indices, recording in tqdm(source, total=total, desc="throws", unit="throw"):
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
-        result = replay(recording, frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre), args.rate_hz)
+        frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px)
+        result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:
             per_cell[index].append(result)
@@ -164,6 +185,8 @@ def main() -> None:
                 "success": result.success,
                 "first_estimate_delay_s": result.first_estimate_delay_s,
                 "estimate_success_fraction": result.estimate_success_fraction,
+                "first_estimate_lead_s": first_lead_s(result, usable=False),
+                "first_usable_lead_s": first_lead_s(result, usable=True),
             }
         )
         tic = time.perf_counter()
@@ -185,6 +208,13 @@ def main() -> None:
         )
     print(f"{'all':>14} {overall['mean_final_error_m']:>10.3f} {overall['median_final_error_m']:>9.3f} {overall['no_estimate']:>5} {100 * overall['estimate_success_fraction']:>9.1f}"
           f" {overall['first_estimate_delay_s']:>11.3f} {overall['processing_ms_mean']:>6.1f} {overall['processing_ms_p95']:>7.1f}   success {100 * overall['success']:.1f} % of {overall['throws']}")
+    fast = [r for r in rows if r["speed_m_s"] >= args.lead_speed_min]
+    if fast:
+        estimate_leads = np.array([r["first_estimate_lead_s"] for r in fast])
+        usable_leads = np.array([r["first_usable_lead_s"] for r in fast])
+        # A throw without a usable estimate counts as no lead at all (0 s) in the median.
+        print(f"throws >= {args.lead_speed_min:g} m/s ({len(fast)}): first estimate {np.nanmedian(estimate_leads) if np.isfinite(estimate_leads).any() else float('nan'):.3f} s"
+              f" before the crossing (median), first usable (< {NET_RADIUS} m) {np.median(np.nan_to_num(usable_leads, nan=0.0)):.3f} s (median, none = 0; {int(np.isnan(usable_leads).sum())} without)")
     print(f"simulation {simulate_s:.0f} s, frontend replay {frontend_s:.0f} s ({len(rows)} throws)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -28,31 +28,42 @@ class AcceptanceConfig:
     min_span_s: float = 0.05  # time between the first and the last inlier
     max_impact_distance_m: float = 3.0  # from the base origin
     max_time_to_impact_s: float = 2.0  # from the throw's first detection; must also be positive
+    # Early publication: a gravity refit with fewer or closer inliers is published when its own
+    # covariance puts the impact point within early_max_impact_sigma_m (std, m). 0: off.
+    early_min_inliers: int = 3
+    early_min_span_s: float = 0.01
+    early_max_impact_sigma_m: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.min_inliers < 2:
-            raise ValueError(f"min_inliers must be >= 2 (a parabola needs two points), got {self.min_inliers}")
-        for name in ("min_span_s", "max_impact_distance_m", "max_time_to_impact_s"):
+        if self.min_inliers < 2 or self.early_min_inliers < 2:
+            raise ValueError(f"min_inliers and early_min_inliers must be >= 2 (a parabola needs two points), got {self.min_inliers}, {self.early_min_inliers}")
+        for name in ("min_span_s", "max_impact_distance_m", "max_time_to_impact_s", "early_min_span_s", "early_max_impact_sigma_m"):
             value = getattr(self, name)
             if not value >= 0:  # also refuses NaN; inf switches the gate off
                 raise ValueError(f"{name} must be a non-negative number, got {value}")
 
 
 def rejection_reason(
-    inlier_t_us: np.ndarray, impact_base: np.ndarray | None, time_to_impact_s: float | None, config: AcceptanceConfig
+    inlier_t_us: np.ndarray, impact_base: np.ndarray | None, time_to_impact_s: float | None, config: AcceptanceConfig,
+    impact_sigma_m: float | None = None,
 ) -> str | None:
     """Why a fit must not be published (None: accept it).
 
     ``inlier_t_us``: times of the fit's inliers; ``impact_base``: its impact point in the base
     frame and ``time_to_impact_s`` its crossing time after the throw's first detection (None: it
     never crosses the plane). Counting from the first detection rather than from now keeps the
-    fits made while the ball passes the robot.
+    fits made while the ball passes the robot. ``impact_sigma_m``: the impact's standard
+    deviation by the fit's covariance (None: unknown), for the early gate.
     """
     inlier_t_us = np.asarray(inlier_t_us)
-    if inlier_t_us.size < config.min_inliers:
+    span_s = float(inlier_t_us.max() - inlier_t_us.min()) * 1e-6 if inlier_t_us.size else 0.0
+    early = (
+        config.early_max_impact_sigma_m > 0 and impact_sigma_m is not None and impact_sigma_m <= config.early_max_impact_sigma_m
+        and inlier_t_us.size >= config.early_min_inliers and span_s >= config.early_min_span_s
+    )
+    if not early and inlier_t_us.size < config.min_inliers:
         return f"{inlier_t_us.size} inliers < {config.min_inliers}"
-    span_s = float(inlier_t_us.max() - inlier_t_us.min()) * 1e-6
-    if span_s < config.min_span_s:
+    if not early and span_s < config.min_span_s:
         return f"inliers span {span_s:.3f} s < {config.min_span_s} s"
     if impact_base is None or time_to_impact_s is None:
         return "no crossing of the catching plane"

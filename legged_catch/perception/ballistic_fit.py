@@ -16,7 +16,7 @@ one throw in 240: the gain is the bearing weighting, not a scale from gravity.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -56,6 +56,15 @@ class BallisticFitConfig:
             raise ValueError(f"max_evaluations must be >= 1, got {self.max_evaluations}")
 
 
+class BallisticFit(NamedTuple):
+    """The refitted parabola and the Gauss-Newton covariance (6, 6) of (p0, v0) under the noise
+    model (the shared size bias marginalised out): what the fit itself says it knows."""
+
+    p0: np.ndarray
+    v0: np.ndarray
+    covariance: np.ndarray
+
+
 def _check_inputs(tau, points, rotations, positions, initial) -> None:
     n = tau.shape[0]
     if tau.ndim != 1 or points.shape != (n, 3) or rotations.shape != (n, 3, 3) or positions.shape != (n, 3):
@@ -79,7 +88,7 @@ def fit_ballistic(
     focal_px: float,
     config: BallisticFitConfig,
     gravity=GRAVITY_WORLD_M_S2,
-) -> tuple[np.ndarray, np.ndarray] | None:
+) -> BallisticFit | None:
     """(p0, v0) of ``p(tau) = p0 + v0 tau + g tau^2 / 2`` fitted to the bearings of the detections.
 
     ``tau`` (N,) seconds from the trajectory's t0; ``points_world`` (N, 3) the size-based
@@ -139,4 +148,6 @@ def fit_ballistic(
     result = least_squares(residuals, start, jac=jacobian, loss=config.loss, f_scale=config.loss_scale, max_nfev=config.max_evaluations, x_scale="jac")
     if result.status < 0 or not np.isfinite(result.x).all() or not (camera_frame(result.x)[:, 2] > 0).all():
         return None
-    return result.x[:3], result.x[3:6]
+    # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
+    covariance = np.linalg.pinv(result.jac.T @ result.jac)[:6, :6]
+    return BallisticFit(result.x[:3], result.x[3:6], covariance)

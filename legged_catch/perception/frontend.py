@@ -22,7 +22,7 @@ from legged_catch.perception.clustering import ClusteringConfig, ObjectBox, dete
 from legged_catch.perception.depth import DepthConfig, ball_in_camera
 from legged_catch.perception.events import EventInputError, check_transform, make_event_packet, make_imu_packet
 from legged_catch.perception.flow import FlowConfig, foreground_flow
-from legged_catch.perception.impact import MedianImpactFilter, impact_point
+from legged_catch.perception.impact import MedianImpactFilter, impact_point, impact_sigma_m
 from legged_catch.perception.noise import NoiseFilterConfig
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.throw import Detections, ThrowConfig, ThrowTrack
@@ -183,23 +183,26 @@ class Frontend:
         if trajectory is None:
             self.last_rejection = "no trajectory"
             return
+        covariance = None
         if self.config.ballistic.enabled:
-            trajectory = self._gravity_refit(trajectory, detections, inliers)
+            trajectory, covariance = self._gravity_refit(trajectory, detections, inliers)
         hit = impact_point(trajectory, T_world_base, self.config.gravity_world)
         impact_base, impact_after_t0_s = (None, None) if hit is None else hit
-        self.last_rejection = rejection_reason(t[inliers], impact_base, impact_after_t0_s, self.config.acceptance)
+        sigma = None if covariance is None or hit is None else impact_sigma_m(trajectory, covariance, T_world_base, self.config.gravity_world)
+        self.last_rejection = rejection_reason(t[inliers], impact_base, impact_after_t0_s, self.config.acceptance, sigma)
         if self.last_rejection is None:
             self._trajectory = trajectory
             self._median.push(impact_base)
 
-    def _gravity_refit(self, trajectory: Trajectory, detections: Detections, inliers: np.ndarray) -> Trajectory:
-        """The RANSAC parabola refitted to its inliers' bearings (ballistic_fit); unchanged if that fails."""
+    def _gravity_refit(self, trajectory: Trajectory, detections: Detections, inliers: np.ndarray) -> tuple[Trajectory, np.ndarray | None]:
+        """The RANSAC parabola refitted to its inliers' bearings (ballistic_fit) and the refit's
+        covariance of (p0, v0); the parabola unchanged and None if the refit fails."""
         tau = (detections.t_us[inliers] - trajectory.t0_us) * 1e-6
         fitted = fit_ballistic(
             tau, detections.points[inliers], detections.rotations[inliers], detections.camera_positions[inliers],
             (trajectory.p0, trajectory.v0), self.config.camera.focal_length, self.config.ballistic, self.config.gravity_world,
         )
-        return trajectory if fitted is None else Trajectory(fitted[0], fitted[1], trajectory.t0_us)
+        return (trajectory, None) if fitted is None else (Trajectory(fitted.p0, fitted.v0, trajectory.t0_us), fitted.covariance)
 
     def _estimate(self, t_end: int, T_world_base: np.ndarray, detections: Detections) -> Estimate:
         # The impact time is taken again every update, not kept from the refit: the base moves

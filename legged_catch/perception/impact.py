@@ -31,6 +31,25 @@ def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world
     return p0 + v0 * t_imp + 0.5 * gravity * t_imp**2, t_imp
 
 
+def impact_sigma_m(trajectory: Trajectory, covariance: np.ndarray, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2, step: float = 1e-4) -> float | None:
+    """Standard deviation (m, root of the covariance's trace) of the impact point of a
+    trajectory whose (p0, v0) has the (6, 6) ``covariance``; None without a crossing.
+
+    The impact point is smooth in (p0, v0) near a crossing, so central differences (12
+    evaluations of the closed form) linearise it."""
+    columns = []
+    for k in range(6):
+        offset = np.zeros(6)
+        offset[k] = step
+        ends = [impact_point(Trajectory(trajectory.p0 + sign * offset[:3], trajectory.v0 + sign * offset[3:], trajectory.t0_us), T_world_base, gravity_world)
+                for sign in (1.0, -1.0)]
+        if ends[0] is None or ends[1] is None:
+            return None
+        columns.append((ends[0][0] - ends[1][0]) / (2.0 * step))
+    jacobian = np.column_stack(columns)
+    return float(np.sqrt(max(0.0, np.trace(jacobian @ covariance @ jacobian.T))))
+
+
 class MedianImpactFilter:
     """Component-wise median of the latest ``window`` impact estimates of the current throw."""
 

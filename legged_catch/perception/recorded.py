@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from legged_catch.perception.acceptance import AcceptanceConfig
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.depth import DepthConfig
@@ -19,11 +20,12 @@ from legged_catch.perception.trajectory import RansacConfig
 
 def frontend_for(recording: Any, refit: str = "euclidean", size_estimator: str = DepthConfig.size_estimator,
                  sigma_z2: float = RansacConfig.sigma_z2, ballistic: BallisticFitConfig = BallisticFitConfig(),
-                 centre: str = DepthConfig.centre) -> Frontend:
+                 centre: str = DepthConfig.centre, acceptance: AcceptanceConfig = AcceptanceConfig(),
+                 min_size_px: float = DepthConfig.min_size_px) -> Frontend:
     """A fresh frontend with the recording's camera and ball and the given settings (defaults: ours)."""
     width, height = (int(v) for v in recording.camera_size)
     camera = CameraModel(width, height, *(float(v) for v in recording.camera_intrinsics),
                          dist=tuple(float(v) for v in recording.camera_distortion))
     return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter),
-                                   depth=DepthConfig(size_estimator=size_estimator, centre=centre),
-                                   ransac=RansacConfig(refit_metric=refit, sigma_z2=sigma_z2), ballistic=ballistic))
+                                   depth=DepthConfig(size_estimator=size_estimator, centre=centre, min_size_px=min_size_px),
+                                   ransac=RansacConfig(refit_metric=refit, sigma_z2=sigma_z2), ballistic=ballistic, acceptance=acceptance))

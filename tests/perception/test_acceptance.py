@@ -105,3 +105,15 @@ def test_rejection_reasons_name_the_failed_gate():
 def test_bad_acceptance_config_is_refused(field, value):
     with pytest.raises(ValueError, match=field):
         replace(AcceptanceConfig(), **{field: value})
+
+
+def test_early_gate_publishes_a_confident_fit_with_few_inliers():
+    early = AcceptanceConfig(early_max_impact_sigma_m=0.1, early_min_inliers=4, early_min_span_s=0.02)
+    four = np.array([0, 10_000, 20_000, 30_000])
+    assert rejection_reason(four, np.zeros(3), 0.3, early, impact_sigma_m=0.05) is None
+    assert rejection_reason(four, np.zeros(3), 0.3, early, impact_sigma_m=0.2) == "4 inliers < 6"
+    assert rejection_reason(four, np.zeros(3), 0.3, early, impact_sigma_m=None) == "4 inliers < 6"
+    assert rejection_reason(four, np.zeros(3), 0.3, AcceptanceConfig(), impact_sigma_m=0.0) == "4 inliers < 6"  # off by default
+    assert rejection_reason(four[:3], np.zeros(3), 0.3, early, impact_sigma_m=0.05) == "3 inliers < 6"
+    # The plausibility gates still hold for an early fit.
+    assert "from the base" in rejection_reason(four, np.array([5.0, 0.0, 0.0]), 0.3, early, impact_sigma_m=0.05)

@@ -45,14 +45,14 @@ def test_bearing_fit_finds_the_impact_that_a_biased_size_misses(depth_bias):
     fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
     assert fitted is not None
     assert _impact_error(*size_only) > 0.1
-    assert _impact_error(*fitted) < 0.03
+    assert _impact_error(fitted.p0, fitted.v0) < 0.03
 
 
 def test_exact_bearings_and_gravity_alone_fix_the_whole_parabola():
     # Without a prior on the size bias, the scale comes from gravity (the drop over 0.3 s).
     tau, points, rotations, cameras = _lob(depth_bias=0.08)
     size_only = least_squares_parabola(tau, points, GRAVITY)
-    p0, v0 = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(depth_bias_sigma=100.0))
+    p0, v0, _ = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(depth_bias_sigma=100.0))
     np.testing.assert_allclose(p0, P0, atol=1e-3)
     np.testing.assert_allclose(v0, V0, atol=1e-3)
 
@@ -62,7 +62,7 @@ def test_gravity_fit_tolerates_pixel_noise_and_an_outlier():
     points[12] += [0.0, 0.4, 0.3]  # a wrong box: 0.5 m (about 9 deg) off the arc
     size_only = least_squares_parabola(tau, points, GRAVITY)
     fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
-    assert fitted is not None and _impact_error(*fitted) < 0.05
+    assert fitted is not None and _impact_error(fitted.p0, fitted.v0) < 0.05
 
 
 def test_too_few_detections_give_none():

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from legged_catch.perception.impact import MedianImpactFilter, impact_point
+from legged_catch.perception.impact import MedianImpactFilter, impact_point, impact_sigma_m
 from legged_catch.perception.throw import ThrowConfig, ThrowTrack
 from legged_catch.perception.trajectory import Trajectory
 
@@ -75,3 +75,13 @@ def test_throw_track_starts_a_new_throw_after_missed_updates():
     detections = track.arrays()
     assert detections.t_us.tolist() == [40_000] and detections.points.tolist() == [[2.0, 2.0, 2.0]]
     assert detections.rotations.shape == (1, 3, 3) and detections.camera_positions.tolist() == [[0.0, 0.0, 0.0]]
+
+
+def test_impact_sigma_follows_the_velocity_covariance():
+    # Straight at the level base's plane x = 0 at 10 m/s from 2 m: the crossing is 0.2 s away,
+    # so a sideways velocity error of 1 m/s moves the impact 0.2 m sideways.
+    trajectory = Trajectory(np.array([2.0, 0.0, 1.0]), np.array([-10.0, 0.0, 0.0]), 0)
+    covariance = np.zeros((6, 6))
+    covariance[4, 4] = 1.0
+    assert impact_sigma_m(trajectory, covariance, np.eye(4)) == pytest.approx(0.2, rel=1e-4)
+    assert impact_sigma_m(Trajectory(np.zeros(3), np.array([0.0, 1.0, 0.0]), 0), covariance, np.eye(4)) is None
