@@ -123,6 +123,23 @@ def stored_recordings(folder: Path, cells):
         yield inside, recording
 
 
+def error_at_distance(recording: Recording, result: ReplayResult, distance_m: float) -> float:
+    """Error of the estimate the frontend had when the ball came within ``distance_m`` of the
+    catching plane (inf: none by then)."""
+    R_wb = recording.T_world_base[:, :3, :3]
+    gravity_base = np.einsum("nji,j->ni", R_wb, [0.0, 0.0, -9.81])
+    normal_base = np.cross([0.0, 1.0, 0.0], gravity_base)
+    normal_base /= np.linalg.norm(normal_base, axis=1, keepdims=True)
+    ball_base = np.einsum("nji,nj->ni", R_wb, recording.ball_position_world - recording.T_world_base[:, :3, 3])
+    ahead = np.einsum("ni,ni->n", ball_base, normal_base)  # distance in front of the plane
+    close = np.flatnonzero((recording.pose_t_us >= recording.release_t_us) & (np.abs(ahead) <= distance_m))
+    if not close.size:
+        return float("inf")
+    seen = np.flatnonzero(result.update_t_us <= recording.pose_t_us[close[0]])
+    error = result.errors[seen[-1]] if seen.size else np.nan
+    return float(error) if np.isfinite(error) else float("inf")
+
+
 def first_lead_s(result: ReplayResult, usable: bool) -> float:
     """Time from the first estimate (usable: within the net radius) to the ball's crossing (NaN: none)."""
     ok = result.before_crossing & np.isfinite(result.errors) & (result.update_t_us >= result.release_t_us)
@@ -187,6 +204,7 @@ def main() -> None:
                 "estimate_success_fraction": result.estimate_success_fraction,
                 "first_estimate_lead_s": first_lead_s(result, usable=False),
                 "first_usable_lead_s": first_lead_s(result, usable=True),
+                "error_at_1p5m_m": error_at_distance(recording, result, 1.5),
             }
         )
         tic = time.perf_counter()
@@ -208,6 +226,9 @@ def main() -> None:
         )
     print(f"{'all':>14} {overall['mean_final_error_m']:>10.3f} {overall['median_final_error_m']:>9.3f} {overall['no_estimate']:>5} {100 * overall['estimate_success_fraction']:>9.1f}"
           f" {overall['first_estimate_delay_s']:>11.3f} {overall['processing_ms_mean']:>6.1f} {overall['processing_ms_p95']:>7.1f}   success {100 * overall['success']:.1f} % of {overall['throws']}")
+    at_1p5 = np.array([r["error_at_1p5m_m"] for r in rows])
+    print(f"estimate within {NET_RADIUS} m when the ball was 1.5 m from the catching plane: {int(np.sum(at_1p5 < NET_RADIUS))} of {len(rows)} throws"
+          f" ({int(np.sum(~np.isfinite(at_1p5)))} without any estimate by then)")
     fast = [r for r in rows if r["speed_m_s"] >= args.lead_speed_min]
     if fast:
         estimate_leads = np.array([r["first_estimate_lead_s"] for r in fast])

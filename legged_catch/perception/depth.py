@@ -41,7 +41,9 @@ class DepthConfig:
     # 3 px ahead, median). "leading_edge": half the measured diameter behind the leading edge,
     # midway across the motion.
     centre: Literal["box", "leading_edge"] = "leading_edge"
-    min_size_px: float = 16.0  # reference: smaller boxes (beyond ~4 m) are too noisy
+    # Smaller boxes are too noisy. Reference code: 16 px (the ball at 3.7 m with its lens); 12 px
+    # (4.9 m) lets the early gate (acceptance.py) publish fast throws sooner (docs/perception.md).
+    min_size_px: float = 12.0
     border_px: float = 2.0  # boxes touching the image border show a cut ball
 
     def scaled(self, pixels_per_pixel: float) -> "DepthConfig":

@@ -8,7 +8,8 @@ independently moving object leaves pixels whose mean timestamp is late, so
 
 The window rolls by a few milliseconds per update, so :class:`TimestampImager` does each event's
 work once: an event is rotated into the frame of an *anchor* camera pose when it arrives (one
-rotation per short batch of events, the per-pixel undistortion a table lookup) and added to the
+rotation per batch of events, to first order per event for its offset from the batch's mid
+time; the per-pixel undistortion a table lookup) and added to the
 per-pixel sums of that frame, and subtracted again when it leaves the window. An update then
 costs its new and expired events plus one pass over the image (the sums normalised). The image
 stays in the anchor frame, padded so that the view fits as the camera turns; the homography
@@ -87,12 +88,18 @@ def rotation_matrix(rotation_vector: np.ndarray) -> np.ndarray:
 
 @dataclass
 class _Batch:
-    """Events rotated into the anchor frame with one rotation (their mid time's)."""
+    """Events added together: their rotation is the batch's at its mid time, corrected to first
+    order by the batch's mean rate for each event's offset from that time."""
 
     sensor_pixel: np.ndarray  # (N,) int32 flat sensor pixel, for re-anchoring
     t_us: np.ndarray  # (N,) int64
-    angle: np.ndarray  # (3,) cumulative rotation vector at the batch's mid time
+    t_mid_us: int
+    angle: np.ndarray  # (3,) cumulative rotation vector at t_mid_us
+    rate: np.ndarray  # (3,) mean angular rate over the batch (rad/s)
     canvas_pixel: np.ndarray  # (N,) intp flat anchor-canvas pixel (the extra bin: outside)
+
+    def part(self, keep: np.ndarray | slice) -> "_Batch":
+        return _Batch(self.sensor_pixel[keep], self.t_us[keep], self.t_mid_us, self.angle, self.rate, self.canvas_pixel[keep])
 
 
 class TimestampImager:
@@ -102,15 +109,14 @@ class TimestampImager:
     window ``(t_start, t_end]`` with :meth:`image`; events at or before ``t_start`` are forgotten.
     """
 
-    def __init__(self, camera: CameraModel, max_anchor_angle_rad: float = 0.05, batch_us: int = 1_000, max_anchor_age_us: int = 1_000_000,
+    def __init__(self, camera: CameraModel, max_anchor_angle_rad: float = 0.05, max_anchor_age_us: int = 1_000_000,
                  noise_filter: NoiseFilterConfig = NoiseFilterConfig(min_support=0)) -> None:
         if not 0 < max_anchor_angle_rad < 0.5:
             raise ValueError(f"max_anchor_angle_rad must be in (0, 0.5), got {max_anchor_angle_rad}")
-        if batch_us <= 0 or max_anchor_age_us <= 0:
-            raise ValueError(f"batch_us and max_anchor_age_us must be positive, got {batch_us}, {max_anchor_age_us}")
+        if max_anchor_age_us <= 0:
+            raise ValueError(f"max_anchor_age_us must be positive, got {max_anchor_age_us}")
         self.camera = camera
         self.max_anchor_angle_rad = max_anchor_angle_rad
-        self.batch_us = batch_us
         self.max_anchor_age_us = max_anchor_age_us
         self.noise_filter = noise_filter
         self.n_rejected = 0  # new events the noise filter dropped, since the start
@@ -137,28 +143,22 @@ class TimestampImager:
         """Rotate ``events`` (newer than any added before) into the anchor frame and add them."""
         if len(events) == 0:
             return
-        if self.n_events == 0:  # nothing to keep: anchor at these events' start
-            self._set_anchor(int(events.t_us[0]), angle_at(events.t_us[:1])[0])
         t = events.t_us
-        edges = np.arange(t[0], t[-1] + self.batch_us, self.batch_us)
-        cuts = np.searchsorted(t, edges[1:], side="left")
-        starts = np.concatenate([[0], cuts[:-1]])
-        keep = cuts > starts
-        starts, cuts = starts[keep], cuts[keep]
-        mids = (t[starts] + t[cuts - 1]) // 2
-        angles = angle_at(mids)
+        first, mid, last = angle_at(np.array([t[0], (t[0] + t[-1]) // 2, t[-1]]))
+        if self.n_events == 0:  # nothing to keep: anchor at these events' start
+            self._set_anchor(int(t[0]), first)
+        span_s = (t[-1] - t[0]) * 1e-6
+        rate = (last - first) / span_s if span_s > 0 else np.zeros(3)
         pixel = events.y.astype(np.int32)
         pixel *= self.camera.width
         pixel += events.x
-        new = []
-        for start, stop, angle in zip(starts, cuts, angles):
-            batch = _Batch(pixel[start:stop], t[start:stop], angle, np.empty(0, dtype=np.intp))
-            batch.canvas_pixel = self._project(batch.sensor_pixel, angle)
-            self._accumulate(batch, +1.0)
-            new.append(batch)
+        batch = _Batch(pixel, t, int((t[0] + t[-1]) // 2), mid, rate, np.empty(0, dtype=np.intp))
+        batch.canvas_pixel = self._project(batch)
+        self._accumulate(batch, +1.0)
         if self.noise_filter.min_support > 0:
-            new = [self._drop_isolated(batch) for batch in new]  # after all are added: they support each other
-        self._batches.extend(batch for batch in new if batch.t_us.size)
+            batch = self._drop_isolated(batch)  # after all are added: they support each other
+        if batch.t_us.size:
+            self._batches.append(batch)
 
     def _drop_isolated(self, batch: _Batch) -> _Batch:
         """``batch`` without (and its sums without) the events the noise filter rejects."""
@@ -166,10 +166,9 @@ class TimestampImager:
         isolated = support < self.noise_filter.min_support
         if not isolated.any():
             return batch
-        self._accumulate(_Batch(batch.sensor_pixel[isolated], batch.t_us[isolated], batch.angle, batch.canvas_pixel[isolated]), -1.0)
+        self._accumulate(batch.part(isolated), -1.0)
         self.n_rejected += int(isolated.sum())
-        kept = ~isolated
-        return _Batch(batch.sensor_pixel[kept], batch.t_us[kept], batch.angle, batch.canvas_pixel[kept])
+        return batch.part(~isolated)
 
     def image(self, t_start_us: int, t_end_us: int, angle_end: np.ndarray, reanchor: bool = False) -> TimestampImage:
         """T(x) of the events in ``(t_start_us, t_end_us]``, drawn in the anchor frame (the padded
@@ -201,28 +200,40 @@ class TimestampImager:
         to_camera = self.camera.K @ rotation_matrix(turned).T @ np.linalg.inv(self.canvas_camera.K)
         return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us)
 
-    def _project(self, sensor_pixel: np.ndarray, angle: np.ndarray) -> np.ndarray:
-        """Flat canvas pixel (the extra bin when outside) of events seen at cumulative ``angle``."""
+    def _project(self, batch: _Batch) -> np.ndarray:
+        """Flat canvas pixel (the extra bin when outside) of the events of ``batch``."""
         camera = self.camera
-        # A ray seen at time b is R(angle_b - angle_anchor) times itself in the anchor camera.
-        h = rotation_matrix(angle - self._anchor_angle).astype(np.float32)
-        bearing = camera.normalised_complex[sensor_pixel]
+        # A ray seen at time b is R(angle_b - angle_anchor) times itself in the anchor camera; an
+        # event dt from the batch's mid time is first turned by rate * dt (first order), f + dtheta x f.
+        h = (self.canvas_camera.K @ rotation_matrix(batch.angle - self._anchor_angle)).astype(np.float32)
+        bearing = camera.normalised_complex[batch.sensor_pixel]
         xn, yn = bearing.real, bearing.imag
-        z = xn * h[2, 0]
-        z += yn * h[2, 1]
-        z += h[2, 2]
-        np.divide(np.float32(camera.fx), z, out=z)  # fx / z
-        u = xn * h[0, 0]
-        u += yn * h[0, 1]
-        u += h[0, 2]
-        u *= z
-        u += np.float32(self.canvas_camera.cx)
-        z *= np.float32(camera.fy / camera.fx)
-        v = xn * h[1, 0]
-        v += yn * h[1, 1]
-        v += h[1, 2]
-        v *= z
-        v += np.float32(self.canvas_camera.cy)
+        dt = (batch.t_us - batch.t_mid_us).astype(np.float32)
+        dt *= np.float32(1e-6)
+        wx, wy, wz = (np.float32(w) for w in batch.rate)
+        gx = yn * -wz
+        gx += wy
+        gx *= dt
+        gx += xn  # xn + dt (wy - wz yn)
+        gy = xn * wz
+        gy -= wx
+        gy *= dt
+        gy += yn  # yn + dt (wz xn - wx)
+        gz = yn * wx
+        gz -= xn * wy
+        gz *= dt
+        gz += 1.0  # 1 + dt (wx yn - wy xn)
+        z = gx * h[2, 0]
+        z += gy * h[2, 1]
+        z += gz * h[2, 2]
+        u = gx * h[0, 0]
+        u += gy * h[0, 1]
+        u += gz * h[0, 2]
+        u /= z
+        v = gx * h[1, 0]
+        v += gy * h[1, 1]
+        v += gz * h[1, 2]
+        v /= z
         row = np.rint(v, out=v).astype(np.intp)
         column = np.rint(u, out=u).astype(np.intp)
         # One unsigned comparison per axis also catches negative coordinates.
@@ -247,12 +258,11 @@ class TimestampImager:
         while self._batches and self._batches[0].t_us[0] <= t_start_us:
             batch = self._batches[0]
             split = int(np.searchsorted(batch.t_us, t_start_us, side="right"))
-            old = _Batch(batch.sensor_pixel[:split], batch.t_us[:split], batch.angle, batch.canvas_pixel[:split])
-            self._accumulate(old, -1.0)
+            self._accumulate(batch.part(slice(None, split)), -1.0)
             if split == batch.t_us.size:
                 self._batches.popleft()
             else:
-                self._batches[0] = _Batch(batch.sensor_pixel[split:], batch.t_us[split:], batch.angle, batch.canvas_pixel[split:])
+                self._batches[0] = batch.part(slice(split, None))
 
     def _set_anchor(self, t_us: int, angle: np.ndarray) -> None:
         self._anchor_t_us = t_us
@@ -265,7 +275,7 @@ class TimestampImager:
         self.n_events = 0
         self._set_anchor(t_us, angle)
         for batch in self._batches:
-            batch.canvas_pixel = self._project(batch.sensor_pixel, batch.angle)
+            batch.canvas_pixel = self._project(batch)
             self._accumulate(batch, +1.0)
 
 

@@ -113,7 +113,7 @@ def test_early_gate_publishes_a_confident_fit_with_few_inliers():
     assert rejection_reason(four, np.zeros(3), 0.3, early, impact_sigma_m=0.05) is None
     assert rejection_reason(four, np.zeros(3), 0.3, early, impact_sigma_m=0.2) == "4 inliers < 6"
     assert rejection_reason(four, np.zeros(3), 0.3, early, impact_sigma_m=None) == "4 inliers < 6"
-    assert rejection_reason(four, np.zeros(3), 0.3, AcceptanceConfig(), impact_sigma_m=0.0) == "4 inliers < 6"  # off by default
+    assert rejection_reason(four, np.zeros(3), 0.3, AcceptanceConfig(early_max_impact_sigma_m=0.0), impact_sigma_m=0.0) == "4 inliers < 6"  # 0: off
     assert rejection_reason(four[:3], np.zeros(3), 0.3, early, impact_sigma_m=0.05) == "3 inliers < 6"
     # The plausibility gates still hold for an early fit.
     assert "from the base" in rejection_reason(four, np.array([5.0, 0.0, 0.0]), 0.3, early, impact_sigma_m=0.05)

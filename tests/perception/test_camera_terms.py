@@ -6,6 +6,7 @@ import pytest
 from legged_catch.perception import CameraModel, Frontend, FrontendConfig
 from legged_catch.perception.camera import REFERENCE_FOCAL_PX
 from legged_catch.perception.clustering import ClusteringConfig, cluster_cost
+from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.synthetic import simulate_events
 from tests.perception.reference_runs import GRAVITY, T_WORLD_BASE, WIDE_LENS_THROW, feed, run_summary, throw_scene
 
@@ -24,7 +25,7 @@ def test_thresholds_scale_with_the_focal_length():
     wide = Frontend(FrontendConfig(camera=WIDE_VGA))
     scale = 320.0 / REFERENCE_FOCAL_PX
     assert reference.config.pixels_per_threshold_pixel == pytest.approx(1.0, abs=1e-3)
-    assert wide._depth.min_size_px == pytest.approx(16.0 * scale) and wide._depth.border_px == pytest.approx(2.0 * scale)
+    assert wide._depth.min_size_px == pytest.approx(DepthConfig.min_size_px * scale) and wide._depth.border_px == pytest.approx(2.0 * scale)
     assert (wide._flow.prefilter_px, wide._flow.window_px, wide._flow.postfilter_px) == (9, 13, 9)  # odd, nearest to 8.1 / 13.5 / 8.1
     # The same gap and flow difference in angle cost the same with both lenses.
     rects = np.array([[0.0, 0.0, 10.0, 10.0], [30.0, 0.0, 40.0, 10.0]])
@@ -34,7 +35,7 @@ def test_thresholds_scale_with_the_focal_length():
     at_wide = cluster_cost(rects * scale, flows * scale, rhos, wide._clustering)[0, 1]
     assert at_wide == pytest.approx(at_reference, rel=1e-3)
     # None keeps them as pixels of the camera.
-    assert Frontend(FrontendConfig(camera=WIDE_VGA, thresholds_at_focal_px=None))._depth.min_size_px == 16.0
+    assert Frontend(FrontendConfig(camera=WIDE_VGA, thresholds_at_focal_px=None))._depth.min_size_px == DepthConfig.min_size_px
     with pytest.raises(ValueError, match="thresholds_at_focal_px"):
         FrontendConfig(camera=WIDE_VGA, thresholds_at_focal_px=0.0)
     assert ClusteringConfig().scaled(1.0) == ClusteringConfig()
@@ -51,7 +52,7 @@ def test_wide_lens_throw_is_caught_only_with_thresholds_in_camera_terms(wide_len
     p0, v0 = np.array(WIDE_LENS_THROW[0]), np.array(WIDE_LENS_THROW[1])
     t_imp = -p0[0] / v0[0]
     truth = p0 + v0 * t_imp + 0.5 * GRAVITY * t_imp**2 - T_WORLD_BASE[:3, 3]
-    assert 2 * scene.ball_in_image(0.1)[1] < 12  # the ball is under 12 px wide: below the 16 px gate in pixels
+    assert 2 * scene.ball_in_image(0.1)[1] < DepthConfig.min_size_px  # the ball is narrower than the gate in pixels
     in_pixels = feed(Frontend(FrontendConfig(camera=WIDE_SMALL, thresholds_at_focal_px=None)), scene, events)
     assert not np.isfinite(run_summary(in_pixels)["detection"]).any()
     in_angles = feed(Frontend(FrontendConfig(camera=WIDE_SMALL)), scene, events)

@@ -77,7 +77,7 @@ def test_position_lies_on_the_box_centre_bearing():
 
 
 def test_small_or_cut_boxes_are_rejected():
-    far = np.array([0.0, 0.0, 5.0])  # 12 px: below min_size_px
+    far = np.array([0.0, 0.0, 6.0])  # 10 px: below min_size_px
     assert ball_in_camera(box_of(sphere_mask([far]), (2.0, 0.0)), CAMERA, DIAMETER, DepthConfig()) is None
     at_border = np.array([-0.95, 0.0, 1.8])
     assert ball_in_camera(box_of(sphere_mask([at_border]), (2.0, 0.0)), CAMERA, DIAMETER, DepthConfig()) is None
