@@ -22,8 +22,10 @@ import numpy as np
 from tqdm import tqdm
 
 from legged_catch.eventsim.recording import Recording
-from legged_catch.eventsim.replay import ReplayResult, replay
+from legged_catch.eventsim.replay import NET_RADIUS, ReplayResult, replay
+from legged_catch.eventsim.event_model import EventModelConfig
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
+from legged_catch.perception.acceptance import AcceptanceConfig
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
@@ -62,17 +64,42 @@ def parse_args() -> argparse.Namespace:
     gravity.add_argument("--depth-far-sigma", type=float, default=BallisticFitConfig.depth_far_sigma, help="relative noise of ranges that read farther than the fit")
     gravity.add_argument("--depth-bias-sigma", type=float, default=BallisticFitConfig.depth_bias_sigma, help="prior on the relative size bias shared by a throw's detections")
     gravity.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy"), default=BallisticFitConfig.loss, help="robust loss of the refit")
+    gates = parser.add_argument_group("publication gates (perception/acceptance.py) and the size gate")
+    gates.add_argument("--min-inliers", type=int, default=AcceptanceConfig.min_inliers, help="RANSAC inliers a published fit needs")
+    gates.add_argument("--min-span-s", type=float, default=AcceptanceConfig.min_span_s, help="time between its first and last inlier")
+    gates.add_argument("--early-max-impact-sigma-m", type=float, default=AcceptanceConfig.early_max_impact_sigma_m, help="publish a refit with fewer inliers when its impact std is this small (0: off)")
+    gates.add_argument("--early-min-inliers", type=int, default=AcceptanceConfig.early_min_inliers, help="inliers an early fit needs")
+    gates.add_argument("--early-min-span-s", type=float, default=AcceptanceConfig.early_min_span_s, help="time an early fit's inliers span")
+    gates.add_argument("--min-size-px", type=float, default=DepthConfig.min_size_px, help="smallest ball box (pixels at the reference focal length)")
+    parser.add_argument("--lead-speed-min", type=float, default=10.0, help="report the lead of the first usable estimate over throws at least this fast, m/s")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
     parser.add_argument("--ego-motion-scale", type=float, default=1.0, help="multiply the robot's scripted body motion (0: still)")
+    sensor = parser.add_argument_group("simulated sensor (throws simulated here; --data recordings keep theirs)")
+    sensor.add_argument("--speed-min", type=float, default=MIN_SPEED, help="slowest release speed of every cell, m/s")
+    sensor.add_argument("--hfov-deg", type=float, default=None, help="horizontal field of view of an undistorted lens (default: the reference DVXplorer lens, about 57 deg)")
+    sensor.add_argument("--noise-rate-hz", type=float, default=EventModelConfig.noise_rate_hz, help="background activity per pixel (0.5 Hz = 150 kev/s at 640x480)")
+    sensor.add_argument("--hot-pixel-fraction", type=float, default=EventModelConfig.hot_pixel_fraction, help="share of pixels that fire on their own")
+    sensor.add_argument("--hot-pixel-rate-hz", type=float, default=EventModelConfig.hot_pixel_rate_hz, help="rate of each hot pixel")
     return parser.parse_args()
 
 
-def simulated_recordings(cells, per_cell: int, seed: int, ego_motion_scale: float, save: Path | None):
-    """Yield ([cell index], recording) for per_cell fresh throws in each cell (saved as cell<i>_seed<s>.npz)."""
+def simulation_config(args: argparse.Namespace) -> SimulationConfig:
+    """The simulator with the sensor the options ask for."""
     base = SimulationConfig()
-    base = replace(base, ego_motion=base.ego_motion.scaled(ego_motion_scale))
+    camera = base.camera
+    if args.hfov_deg is not None:
+        if not 10.0 < args.hfov_deg < 170.0:
+            raise SystemExit(f"--hfov-deg must be in (10, 170), got {args.hfov_deg}")
+        focal = 0.5 * camera.width / np.tan(np.radians(0.5 * args.hfov_deg))
+        camera = replace(camera, fx=focal, fy=focal, cx=0.5 * camera.width, cy=0.5 * camera.height, dist=(0.0, 0.0, 0.0, 0.0, 0.0))
+    event_model = replace(base.event_model, noise_rate_hz=args.noise_rate_hz, hot_pixel_fraction=args.hot_pixel_fraction, hot_pixel_rate_hz=args.hot_pixel_rate_hz)
+    return replace(base, camera=camera, event_model=event_model, ego_motion=base.ego_motion.scaled(args.ego_motion_scale))
+
+
+def simulated_recordings(cells, per_cell: int, seed: int, base: SimulationConfig, speed_min: float, save: Path | None):
+    """Yield ([cell index], recording) for per_cell fresh throws in each cell (saved as cell<i>_seed<s>.npz)."""
     for index, cell in enumerate(cells):
-        config = replace(base, throw=replace(base.throw, speed_range=(MIN_SPEED, cell.speed_max), deviation_max=cell.deviation_max))
+        config = replace(base, throw=replace(base.throw, speed_range=(speed_min, cell.speed_max), deviation_max=cell.deviation_max))
         for offset in range(per_cell):
             recording, _ = simulate_throw(config, seed + index * per_cell + offset)
             if save is not None:
@@ -94,6 +121,32 @@ def stored_recordings(folder: Path, cells):
             continue
         inside = [i for i, c in enumerate(cells) if float(recording.speed) < c.speed_max and float(recording.aim_deviation) < c.deviation_max]
         yield inside, recording
+
+
+def error_at_distance(recording: Recording, result: ReplayResult, distance_m: float) -> float:
+    """Error of the estimate the frontend had when the ball came within ``distance_m`` of the
+    catching plane (inf: none by then)."""
+    R_wb = recording.T_world_base[:, :3, :3]
+    gravity_base = np.einsum("nji,j->ni", R_wb, [0.0, 0.0, -9.81])
+    normal_base = np.cross([0.0, 1.0, 0.0], gravity_base)
+    normal_base /= np.linalg.norm(normal_base, axis=1, keepdims=True)
+    ball_base = np.einsum("nji,nj->ni", R_wb, recording.ball_position_world - recording.T_world_base[:, :3, 3])
+    ahead = np.einsum("ni,ni->n", ball_base, normal_base)  # distance in front of the plane
+    close = np.flatnonzero((recording.pose_t_us >= recording.release_t_us) & (np.abs(ahead) <= distance_m))
+    if not close.size:
+        return float("inf")
+    seen = np.flatnonzero(result.update_t_us <= recording.pose_t_us[close[0]])
+    error = result.errors[seen[-1]] if seen.size else np.nan
+    return float(error) if np.isfinite(error) else float("inf")
+
+
+def first_lead_s(result: ReplayResult, usable: bool) -> float:
+    """Time from the first estimate (usable: within the net radius) to the ball's crossing (NaN: none)."""
+    ok = result.before_crossing & np.isfinite(result.errors) & (result.update_t_us >= result.release_t_us)
+    if usable:
+        ok &= result.errors < NET_RADIUS
+    first = np.flatnonzero(ok)
+    return float(result.crossing_t_us - result.update_t_us[first[0]]) * 1e-6 if first.size else float("nan")
 
 
 def summarise(results: list[ReplayResult]) -> dict:
@@ -122,7 +175,9 @@ def main() -> None:
     cells = PAPER_TABLE
     ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px,
                                    depth_noise_sigma=args.depth_noise_sigma, depth_far_sigma=args.depth_far_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
-    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, args.ego_motion_scale, args.save)
+    acceptance = AcceptanceConfig(min_inliers=args.min_inliers, min_span_s=args.min_span_s, early_max_impact_sigma_m=args.early_max_impact_sigma_m,
+                                  early_min_inliers=args.early_min_inliers, early_min_span_s=args.early_min_span_s)
+    source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, simulation_config(args), args.speed_min, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
     rows = []
@@ -131,7 +186,8 @@ def main() -> None:
     for indices, recording in tqdm(source, total=total, desc="throws", unit="throw"):
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
-        result = replay(recording, frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre), args.rate_hz)
+        frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px)
+        result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:
             per_cell[index].append(result)
@@ -146,6 +202,9 @@ def main() -> None:
                 "success": result.success,
                 "first_estimate_delay_s": result.first_estimate_delay_s,
                 "estimate_success_fraction": result.estimate_success_fraction,
+                "first_estimate_lead_s": first_lead_s(result, usable=False),
+                "first_usable_lead_s": first_lead_s(result, usable=True),
+                "error_at_1p5m_m": error_at_distance(recording, result, 1.5),
             }
         )
         tic = time.perf_counter()
@@ -165,6 +224,18 @@ def main() -> None:
             f"{label:>14} {s['mean_final_error_m']:>10.3f} {s['median_final_error_m']:>9.3f} {s['no_estimate']:>5} {100 * s['estimate_success_fraction']:>9.1f}"
             f" {s['first_estimate_delay_s']:>11.3f} {s['processing_ms_mean']:>6.1f} {s['processing_ms_p95']:>7.1f}"
         )
+    print(f"{'all':>14} {overall['mean_final_error_m']:>10.3f} {overall['median_final_error_m']:>9.3f} {overall['no_estimate']:>5} {100 * overall['estimate_success_fraction']:>9.1f}"
+          f" {overall['first_estimate_delay_s']:>11.3f} {overall['processing_ms_mean']:>6.1f} {overall['processing_ms_p95']:>7.1f}   success {100 * overall['success']:.1f} % of {overall['throws']}")
+    at_1p5 = np.array([r["error_at_1p5m_m"] for r in rows])
+    print(f"estimate within {NET_RADIUS} m when the ball was 1.5 m from the catching plane: {int(np.sum(at_1p5 < NET_RADIUS))} of {len(rows)} throws"
+          f" ({int(np.sum(~np.isfinite(at_1p5)))} without any estimate by then)")
+    fast = [r for r in rows if r["speed_m_s"] >= args.lead_speed_min]
+    if fast:
+        estimate_leads = np.array([r["first_estimate_lead_s"] for r in fast])
+        usable_leads = np.array([r["first_usable_lead_s"] for r in fast])
+        # A throw without a usable estimate counts as no lead at all (0 s) in the median.
+        print(f"throws >= {args.lead_speed_min:g} m/s ({len(fast)}): first estimate {np.nanmedian(estimate_leads) if np.isfinite(estimate_leads).any() else float('nan'):.3f} s"
+              f" before the crossing (median), first usable (< {NET_RADIUS} m) {np.median(np.nan_to_num(usable_leads, nan=0.0)):.3f} s (median, none = 0; {int(np.isnan(usable_leads).sum())} without)")
     print(f"simulation {simulate_s:.0f} s, frontend replay {frontend_s:.0f} s ({len(rows)} throws)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

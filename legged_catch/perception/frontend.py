@@ -1,7 +1,8 @@
 """The event frontend: events + IMU + odometry in, the ball's impact point in the base frame out.
 
 One :meth:`Frontend.update` runs the paper's pipeline (Sec. IV-A) on the rolling window that
-ends at the given time: motion-compensated timestamp image -> moving mask -> dense LK flow ->
+ends at the given time: motion-compensated timestamp image (kept up to date with the events
+that are new since the last update) -> moving mask -> dense LK flow ->
 DBSCAN boxes -> depth from size -> world point -> RANSAC parabola -> (optional) refit to the
 bearings with gravity fixing the scale -> impact point -> median.
 """
@@ -16,15 +17,16 @@ import numpy as np
 from legged_catch.perception.acceptance import AcceptanceConfig, rejection_reason
 from legged_catch.perception.ballistic_fit import BallisticFitConfig, fit_ballistic
 from legged_catch.perception.buffers import EventBuffer, ImuBuffer, PoseBuffer
-from legged_catch.perception.camera import CameraModel
+from legged_catch.perception.camera import REFERENCE_FOCAL_PX, CameraModel
 from legged_catch.perception.clustering import ClusteringConfig, ObjectBox, detect_objects
 from legged_catch.perception.depth import DepthConfig, ball_in_camera
 from legged_catch.perception.events import EventInputError, check_transform, make_event_packet, make_imu_packet
 from legged_catch.perception.flow import FlowConfig, foreground_flow
-from legged_catch.perception.impact import MedianImpactFilter, impact_point
+from legged_catch.perception.impact import MedianImpactFilter, impact_point, impact_sigma_m
+from legged_catch.perception.noise import NoiseFilterConfig
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.throw import Detections, ThrowConfig, ThrowTrack
-from legged_catch.perception.timestamp_image import TimestampImager
+from legged_catch.perception.timestamp_image import TimestampImage, TimestampImager
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, RansacConfig, Trajectory, fit_trajectory
 
 
@@ -46,6 +48,12 @@ class FrontendConfig:
     ballistic: BallisticFitConfig = field(default_factory=BallisticFitConfig)
     throw: ThrowConfig = field(default_factory=ThrowConfig)
     acceptance: AcceptanceConfig = field(default_factory=AcceptanceConfig)
+    noise_filter: NoiseFilterConfig = field(default_factory=NoiseFilterConfig)
+    # The pixel thresholds of flow, clustering and depth (filter sizes, DBSCAN gap and flow,
+    # size gate, border margin) are given at this focal length and scaled to the camera's, so
+    # that they mean the same angles with any lens. None: use them as pixels of this camera.
+    # (The segmentation's 3-7 px kernels stay pixels: they clean the image at pixel scale.)
+    thresholds_at_focal_px: float | None = REFERENCE_FOCAL_PX
 
     def __post_init__(self) -> None:
         if not isinstance(self.camera, CameraModel):
@@ -54,6 +62,13 @@ class FrontendConfig:
             raise ValueError(f"ball_diameter must be positive (metres), got {self.ball_diameter}")
         if self.window_us <= 0:
             raise ValueError(f"window_us must be positive, got {self.window_us}")
+        if self.thresholds_at_focal_px is not None and not self.thresholds_at_focal_px > 0:
+            raise ValueError(f"thresholds_at_focal_px must be positive or None, got {self.thresholds_at_focal_px}")
+
+    @property
+    def pixels_per_threshold_pixel(self) -> float:
+        """This camera's pixels per pixel of the configured thresholds."""
+        return 1.0 if self.thresholds_at_focal_px is None else self.camera.pixels_per_reference_pixel(self.thresholds_at_focal_px)
 
 
 @dataclass(frozen=True)
@@ -77,15 +92,18 @@ class Frontend:
 
     def __init__(self, config: FrontendConfig) -> None:
         self.config = config
+        scale = config.pixels_per_threshold_pixel
+        self._flow, self._clustering, self._depth = config.flow.scaled(scale), config.clustering.scaled(scale), config.depth.scaled(scale)
         history_us = 4 * config.window_us
-        self._events = EventBuffer()
+        self._events = EventBuffer()  # pushed, not yet in the timestamp image
         self._imu = ImuBuffer(history_us)
         self._poses = PoseBuffer(history_us)
         self._throw = ThrowTrack(config.throw)
         self._median = MedianImpactFilter(config.throw.median_window)
         self._rng = np.random.default_rng(config.ransac.seed)
-        self._imager = TimestampImager(config.camera)
-        self._previous_image: np.ndarray | None = None
+        self._imager = TimestampImager(config.camera, noise_filter=config.noise_filter)
+        self._imaged_until_us = -(2**62)  # events up to this time are in the timestamp image
+        self._previous_image: TimestampImage | None = None
         self._last_update_us: int | None = None
         self._trajectory: Trajectory | None = None
         self.last_boxes: list[ObjectBox] = []  # for inspection and plots
@@ -120,9 +138,11 @@ class Frontend:
             raise EventInputError(f"update times go backwards: {self._last_update_us} -> {t_end} us")
         self._last_update_us = t_end
         t_start = t_end - self.config.window_us
-        events = self._events.window(t_start, t_end)
-        self._events.drop_before(t_start)
-        box_point = self._detect(events, t_start, t_end) if len(events) >= self.config.min_events else None
+        self._imager.add(self._events.window(max(t_start, self._imaged_until_us), t_end), self._camera_angle)
+        self._events.drop_before(t_end)
+        self._imaged_until_us = t_end
+        image = self._imager.image(t_start, t_end, self._camera_angle(np.array([t_end]))[0])
+        box_point = self._detect(image, t_start, t_end) if self._imager.n_events >= self.config.min_events else None
         T_world_camera, T_world_base = self._poses.at(t_end)
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
         if self._throw.record(t_end, point_world, T_world_camera):
@@ -133,22 +153,28 @@ class Frontend:
             self._refit(detections, T_world_base)
         return self._estimate(t_end, T_world_base, detections)
 
-    def _detect(self, events, t_start: int, t_end: int) -> np.ndarray | None:
+    def _camera_angle(self, t_us: np.ndarray) -> np.ndarray:
+        """The camera's cumulative rotation (N, 3) at ``t_us``, from the gyro; zero without compensation."""
+        return self._imu.angle_at(t_us) if self.config.motion_compensation else np.zeros((len(t_us), 3))
+
+    def _detect(self, image: TimestampImage, t_start: int, t_end: int) -> np.ndarray | None:
         """Ball centre in the camera frame at ``t_end``, or None."""
         config = self.config
         gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
-        image = self._imager(events, gyro, t_start, t_end)
         mask, rho = moving_mask(image, gyro, config.segmentation)
-        previous = self._previous_image if self._previous_image is not None else image.normalised_t
-        self._previous_image = image.normalised_t
+        # Flow compares two images of one frame; after a re-anchoring (rare) there is none.
+        same_frame = self._previous_image is not None and self._previous_image.frame_id == image.frame_id
+        previous = self._previous_image.normalised_t if same_frame else image.normalised_t
+        self._previous_image = image
         if cv2.countNonZero(mask) == 0:
             self.last_boxes = []
             return None
-        flow_u, flow_v = foreground_flow(previous, image.normalised_t, mask, config.flow)
-        self.last_boxes = detect_objects(mask, rho, flow_u, flow_v, config.clustering)
+        flow_u, flow_v = foreground_flow(previous, image.normalised_t, mask, self._flow)
+        # Boxes are found in the image's (anchor) frame and measured in the current camera.
+        self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(mask, rho, flow_u, flow_v, self._clustering)]
         if not self.last_boxes:
             return None
-        return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, config.depth)
+        return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, self._depth)
 
     def _refit(self, detections: Detections, T_world_base: np.ndarray) -> None:
         """Fit the throw's detections; publish the fit and its impact only when plausible."""
@@ -157,23 +183,26 @@ class Frontend:
         if trajectory is None:
             self.last_rejection = "no trajectory"
             return
+        covariance = None
         if self.config.ballistic.enabled:
-            trajectory = self._gravity_refit(trajectory, detections, inliers)
+            trajectory, covariance = self._gravity_refit(trajectory, detections, inliers)
         hit = impact_point(trajectory, T_world_base, self.config.gravity_world)
         impact_base, impact_after_t0_s = (None, None) if hit is None else hit
-        self.last_rejection = rejection_reason(t[inliers], impact_base, impact_after_t0_s, self.config.acceptance)
+        sigma = None if covariance is None or hit is None else impact_sigma_m(trajectory, covariance, T_world_base, self.config.gravity_world)
+        self.last_rejection = rejection_reason(t[inliers], impact_base, impact_after_t0_s, self.config.acceptance, sigma)
         if self.last_rejection is None:
             self._trajectory = trajectory
             self._median.push(impact_base)
 
-    def _gravity_refit(self, trajectory: Trajectory, detections: Detections, inliers: np.ndarray) -> Trajectory:
-        """The RANSAC parabola refitted to its inliers' bearings (ballistic_fit); unchanged if that fails."""
+    def _gravity_refit(self, trajectory: Trajectory, detections: Detections, inliers: np.ndarray) -> tuple[Trajectory, np.ndarray | None]:
+        """The RANSAC parabola refitted to its inliers' bearings (ballistic_fit) and the refit's
+        covariance of (p0, v0); the parabola unchanged and None if the refit fails."""
         tau = (detections.t_us[inliers] - trajectory.t0_us) * 1e-6
         fitted = fit_ballistic(
             tau, detections.points[inliers], detections.rotations[inliers], detections.camera_positions[inliers],
             (trajectory.p0, trajectory.v0), self.config.camera.focal_length, self.config.ballistic, self.config.gravity_world,
         )
-        return trajectory if fitted is None else Trajectory(fitted[0], fitted[1], trajectory.t0_us)
+        return (trajectory, None) if fitted is None else (Trajectory(fitted.p0, fitted.v0, trajectory.t0_us), fitted.covariance)
 
     def _estimate(self, t_end: int, T_world_base: np.ndarray, detections: Detections) -> Estimate:
         # The impact time is taken again every update, not kept from the refit: the base moves
