@@ -155,8 +155,22 @@ class EventModel:
 
     def events(self) -> Events:
         """All events so far, sorted by time, with timestamps rounded to microseconds."""
+        return rounded_in_time_order(*self._fired())
+
+    def take_fired(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """x, y, t (seconds, not sorted) and p of the events fired since the last call, forgotten here: a live
+        camera hands its events on as they become final instead of keeping the whole throw."""
+        fired = self._fired()
+        self._chunks.clear()
+        return fired
+
+    def _fired(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         if not self._chunks:
-            return Events(*(np.zeros(0, dtype=dtype) for dtype in EVENT_DTYPES.values()))
-        x, y, t, p = (np.concatenate(parts) for parts in zip(*self._chunks))
-        order = np.argsort(t, kind="stable")
-        return Events(x[order], y[order], np.round(t[order] * 1e6).astype(np.int64), p[order])
+            return tuple(np.zeros(0, dtype=dtype) for dtype in (np.uint16, np.uint16, np.float64, np.int8))
+        return tuple(np.concatenate(parts) for parts in zip(*self._chunks))
+
+
+def rounded_in_time_order(x: np.ndarray, y: np.ndarray, t_s: np.ndarray, p: np.ndarray) -> Events:
+    """Events sorted by time (ties keep their order), with timestamps rounded to microseconds."""
+    order = np.argsort(t_s, kind="stable")
+    return Events(x[order], y[order], np.round(t_s[order] * 1e6).astype(np.int64), p[order])

@@ -57,8 +57,17 @@ def crossing_time(throw: BallisticThrow, ego: EgoMotion, iterations: int = 8) ->
     return guess
 
 
+class PoseNotYetKnown(LookupError):
+    """A live camera has not reported its pose for the time a render decision needs (live_camera.py)."""
+
+
 class EventRenderLoop:
-    """Renders the scene at adaptive times and feeds the samples to the event model."""
+    """Renders the scene at adaptive times and feeds the samples to the event model.
+
+    ``step`` renders one sample at a time, and asks for every camera pose it needs before it changes
+    anything, so that a live camera whose poses arrive piece by piece (live_camera.py) can stop at a
+    ``PoseNotYetKnown`` and resume later on exactly the schedule that the whole path would give.
+    """
 
     def __init__(self, renderer: Renderer, events: EventModel, intervals: SampleIntervals, camera_pose: Callable[[np.ndarray], np.ndarray], throw: BallisticThrow | None):
         self.renderer = renderer
@@ -68,6 +77,10 @@ class EventRenderLoop:
         self.throw = throw
         self.full_frames = 0
         self.ball_samples = 0
+        self.time: float | None = None  # of the last sample; None before the first
+        self.last_full_time: float | None = None  # every pixel has been sampled up to here
+        self._next_full = 0.0
+        self._previous_rect: PixelRect | None = None
 
     def _ball(self, time: float) -> BallState | None:
         if self.throw is None:
@@ -95,34 +108,47 @@ class EventRenderLoop:
 
     def run(self, duration: float) -> None:
         """Sample [0, duration]: full frames at the ego-motion rate, the ball's box in between."""
-        time = 0.0
-        frame = self.renderer.render(self.camera_pose(np.array([time]))[0], self._ball(time))
-        self.events.start(time, frame.intensity)
-        next_full = time + self._background_interval(time, frame.depth)
-        previous_rect = self._ball_rect(time, self.camera_pose(np.array([time]))[0])
-        while time < duration:
-            ball_near = previous_rect is not None or self._ball_rect(next_full, self.camera_pose(np.array([next_full]))[0]) is not None
-            step_ball = self._ball_interval(time) if ball_near else np.inf
-            sample_time = min(next_full, time + step_ball, duration)
-            T_sample = self.camera_pose(np.array([sample_time]))[0]
-            current_rect = self._ball_rect(sample_time, T_sample)
-            if sample_time >= next_full or sample_time >= duration:
-                frame = self.renderer.render(T_sample, self._ball(sample_time))
-                next_full = sample_time + self._background_interval(sample_time, frame.depth)
-                self.full_frames += 1
-            else:
-                rect = _union(previous_rect, current_rect)
-                frame = self.renderer.render(T_sample, self._ball(sample_time), rect) if rect else None
-                self.ball_samples += 1
-            if frame is not None:
-                self.events.add_sample(sample_time, frame.intensity, frame.rect)
-            previous_rect = current_rect
-            time = sample_time
+        while self.time is None or self.time < duration:
+            self.step(duration)
         self.events.background_noise(0.0, duration)
 
-    def _background_interval(self, time: float, depth: np.ndarray) -> float:
-        poses = self.camera_pose(np.array([time, time + PROBE_STEP]))
-        return self.intervals.background(poses[0], poses[1], float(depth.min()))
+    def step(self, end: float = np.inf) -> None:
+        """Render the next sample (the first is a full frame at time 0; ``end`` is always sampled, in full).
+
+        Raises PoseNotYetKnown, having changed nothing, when a camera pose it needs is not known yet."""
+        if self.time is None:
+            self._begin()
+            return
+        time, next_full, previous_rect = self.time, self._next_full, self._previous_rect
+        ball_near = previous_rect is not None or self._ball_rect(next_full, self.camera_pose(np.array([next_full]))[0]) is not None
+        step_ball = self._ball_interval(time) if ball_near else np.inf
+        sample_time = min(next_full, time + step_ball, end)
+        T_sample = self.camera_pose(np.array([sample_time]))[0]
+        full = sample_time >= next_full or sample_time >= end
+        probe = self.camera_pose(np.array([sample_time, sample_time + PROBE_STEP])) if full else None
+        current_rect = self._ball_rect(sample_time, T_sample)
+        if full:
+            frame = self.renderer.render(T_sample, self._ball(sample_time))
+            self._next_full = sample_time + self.intervals.background(probe[0], probe[1], float(frame.depth.min()))
+            self.full_frames += 1
+            self.last_full_time = sample_time
+        else:
+            rect = _union(previous_rect, current_rect)
+            frame = self.renderer.render(T_sample, self._ball(sample_time), rect) if rect else None
+            self.ball_samples += 1
+        if frame is not None:
+            self.events.add_sample(sample_time, frame.intensity, frame.rect)
+        self._previous_rect = current_rect
+        self.time = sample_time
+
+    def _begin(self) -> None:
+        probe = self.camera_pose(np.array([0.0, PROBE_STEP]))
+        T_start = self.camera_pose(np.array([0.0]))[0]
+        frame = self.renderer.render(T_start, self._ball(0.0))
+        self.events.start(0.0, frame.intensity)
+        self._next_full = self.intervals.background(probe[0], probe[1], float(frame.depth.min()))
+        self._previous_rect = self._ball_rect(0.0, T_start)
+        self.time = self.last_full_time = 0.0
 
 
 def _union(a: PixelRect | None, b: PixelRect | None) -> PixelRect | None:
@@ -140,27 +166,45 @@ class SimulationStats:
     event_count: int
 
 
+@dataclass(frozen=True)
+class RandomStreams:
+    """Independent generators split from one seed, so that changing one part leaves the others as they were."""
+
+    scene: np.random.Generator
+    ego: np.random.Generator
+    throw: np.random.Generator
+    sensor: np.random.Generator
+    imu: np.random.Generator
+
+    @classmethod
+    def from_seed(cls, seed: int) -> "RandomStreams":
+        if not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        return cls(*(np.random.default_rng(s) for s in np.random.SeedSequence(int(seed)).spawn(5)))
+
+
+def check_throw_fits(scene: Scene, throw: BallisticThrow, camera_position: np.ndarray) -> None:
+    """Refuse a throw released outside the room (or inside clutter), or a camera placed there."""
+    if not scene.contains(throw.release_position, margin=scene.config.ball_radius):
+        raise ValueError(f"the release point {np.round(throw.release_position, 3)} lies outside the room or inside clutter; enlarge room_max/room_min or shorten the throw distance")
+    if not scene.contains(camera_position):
+        raise ValueError(f"the camera at {np.round(camera_position, 3)} lies outside the room or inside clutter")
+
+
 def simulate_throw(config: SimulationConfig, seed: int, aimed: AimedThrow | None = None, ego: EgoMotion | None = None) -> tuple[Recording, SimulationStats]:
     """Simulate one throw; ``aimed`` and ``ego`` override the seeded throw and scripted motion."""
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    scene_rng, ego_rng, throw_rng, sensor_rng, imu_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(int(seed)).spawn(5))
+    streams = RandomStreams.from_seed(seed)
     camera = config.camera
     rays = PixelRays(camera)
-    scene = Scene(config.scene, scene_rng)
+    scene = Scene(config.scene, streams.scene)
     if ego is None:
-        scripted = ScriptedEgoMotion(config.ego_motion, ego_rng)
+        scripted = ScriptedEgoMotion(config.ego_motion, streams.ego)
         ego, nominal = scripted, scripted.nominal_T_world_base()
     else:
         nominal = ego.T_world_base(np.array([config.throw.release_time]))[0]
-    aimed = aimed or sample_throw(config.throw, nominal, throw_rng)
+    aimed = aimed or sample_throw(config.throw, nominal, streams.throw)
     throw = aimed.throw
-    if not scene.contains(throw.release_position, margin=config.scene.ball_radius):
-        raise ValueError(f"the release point {np.round(throw.release_position, 3)} lies outside the room or inside clutter; enlarge room_max/room_min or shorten the throw distance")
-    base_at_start = ego.T_world_base(np.array([0.0]))[0]
-    camera_start = base_at_start @ camera.T_base_camera
-    if not scene.contains(camera_start[:3, 3]):
-        raise ValueError(f"the camera at {np.round(camera_start[:3, 3], 3)} lies outside the room or inside clutter")
+    check_throw_fits(scene, throw, (ego.T_world_base(np.array([0.0]))[0] @ camera.T_base_camera)[:3, 3])
 
     crossing = crossing_time(throw, ego)
     duration = crossing + config.time_after_crossing_s
@@ -168,11 +212,11 @@ def simulate_throw(config: SimulationConfig, seed: int, aimed: AimedThrow | None
     def camera_pose(times: np.ndarray) -> np.ndarray:
         return ego.T_world_base(times) @ camera.T_base_camera
 
-    event_model = EventModel(config.event_model, camera.width, camera.height, sensor_rng)
+    event_model = EventModel(config.event_model, camera.width, camera.height, streams.sensor)
     loop = EventRenderLoop(Renderer(scene, rays), event_model, SampleIntervals(config.sampling, rays), camera_pose, throw)
     loop.run(duration)
     events = event_model.events()
-    imu = simulate_imu(camera_pose, duration, config.imu, throw.gravity, imu_rng)
+    imu = simulate_imu(camera_pose, duration, config.imu, throw.gravity, streams.imu)
 
     pose_times = np.arange(0.0, duration, 1.0 / config.pose_rate_hz)
     base_poses = ego.T_world_base(pose_times)
