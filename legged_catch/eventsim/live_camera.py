@@ -4,12 +4,12 @@ A closed loop cannot render a throw in advance, because the robot's path depends
 ``LiveEventCamera`` is told each pose the camera went through (e.g. after every physics step) and
 renders the scene between them with the same adaptive sampling, ESIM event model and background
 noise as ``simulate_throw``, interpolating the pose inside each interval (positions linearly,
-rotations along the shortest arc). An event is handed on once it is final: once every pixel has
-been sampled past its time, i.e. up to the last full frame (at most ``SamplingConfig.max_interval_s``
-old, 4 ms by default), and once the sampling has every pose it needs (it looks ahead by up to one
-full-frame interval while the ball is out of view). So the events reach the runner a few
-milliseconds late, as from a real sensor, and the result does not depend on how the path was cut
-into intervals.
+rotations along the shortest arc). Its sampling is causal: it measures the camera's motion over
+the moments before a sample, not after it, so it never waits for a pose it has not been told.
+An event is handed on once it is final, i.e. once every pixel has been sampled past its time (up
+to the last full frame) and its background noise drawn (a millisecond grid). With
+``SamplingConfig.full_frame_grid_s`` set to the period of the reported poses, each report makes
+every event up to it final. The events do not depend on how the path was cut into intervals.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from scipy.spatial.transform import Rotation
 from legged_catch.eventsim.camera import PixelRays
 from legged_catch.eventsim.event_model import EventModel, Events, rounded_in_time_order
 from legged_catch.eventsim.renderer import Renderer
-from legged_catch.eventsim.sampling import SampleIntervals
+from legged_catch.eventsim.sampling import SampleIntervals, grid_time
 from legged_catch.eventsim.scene import Scene
 from legged_catch.eventsim.simulator import (EventRenderLoop, PoseNotYetKnown, RandomStreams, SimulationConfig,
                                              check_throw_fits)
@@ -93,7 +93,8 @@ class LiveEventCamera:
         self.track = CameraTrack(0.0, T_world_camera_start)
         self.events = EventModel(config.event_model, camera.width, camera.height, streams.sensor)
         self.loop = EventRenderLoop(Renderer(scene, rays), self.events, SampleIntervals(config.sampling, rays),
-                                    self.track, throw)
+                                    self.track, throw, causal=True)
+        self._grid_s = config.sampling.full_frame_grid_s
         self._noise_chunks = 0  # drawn so far, from time 0 on
         self._pending = tuple(np.zeros(0, dtype=dtype) for dtype in (np.uint16, np.uint16, np.float64, np.int8))
         self.final_until_s = 0.0  # every event up to this time has been handed on
@@ -101,16 +102,17 @@ class LiveEventCamera:
     def advance(self, time_s: float, T_world_camera: np.ndarray) -> Events:
         """The camera is at ``T_world_camera`` at ``time_s``; returns the events that became final since the
         last call, in time order (times in microseconds of this camera's clock)."""
-        self.track.append(time_s, T_world_camera)
+        self.track.append(time_s if self._grid_s is None else grid_time(time_s, self._grid_s), T_world_camera)
         while True:
             try:
                 self.loop.step()
             except PoseNotYetKnown:
                 break
-        final_s = self.loop.last_full_time or 0.0
-        while (self._noise_chunks + 1) * NOISE_CHUNK_S <= final_s:
+        sampled_s = self.loop.last_full_time or 0.0
+        while (self._noise_chunks + 1) * NOISE_CHUNK_S <= sampled_s + 1e-9:  # (a full frame on the 5 ms grid counts)
             self.events.background_noise(self._noise_chunks * NOISE_CHUNK_S, (self._noise_chunks + 1) * NOISE_CHUNK_S)
             self._noise_chunks += 1
+        final_s = self._noise_chunks * NOISE_CHUNK_S  # sampled, and its noise drawn
         x, y, t, p = (np.concatenate([old, new]) for old, new in zip(self._pending, self.events.take_fired()))
         ready = t <= final_s
         self._pending = (x[~ready], y[~ready], t[~ready], p[~ready])

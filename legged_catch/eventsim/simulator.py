@@ -18,7 +18,7 @@ from legged_catch.eventsim.ground_truth import impact_on_plane, impact_point_in_
 from legged_catch.eventsim.imu import ImuConfig, simulate_imu
 from legged_catch.eventsim.recording import FORMAT_VERSION, Recording
 from legged_catch.eventsim.renderer import BallState, PixelRect, Renderer
-from legged_catch.eventsim.sampling import SampleIntervals, SamplingConfig, PROBE_STEP
+from legged_catch.eventsim.sampling import PROBE_STEP, SampleIntervals, SamplingConfig, next_grid_time
 from legged_catch.eventsim.scene import Scene, SceneConfig
 from legged_catch.eventsim.throw import AimedThrow, BallisticThrow, ThrowConfig, sample_throw
 from legged_catch.eventsim.validation import require_non_negative, require_positive
@@ -66,10 +66,14 @@ class EventRenderLoop:
 
     ``step`` renders one sample at a time, and asks for every camera pose it needs before it changes
     anything, so that a live camera whose poses arrive piece by piece (live_camera.py) can stop at a
-    ``PoseNotYetKnown`` and resume later on exactly the schedule that the whole path would give.
+    ``PoseNotYetKnown`` and resume later on exactly the schedule that the whole path would give. A
+    ``causal`` loop measures the camera's motion over the ``PROBE_STEP`` before a sample instead of
+    the one after it, so that it can render a sample as soon as the camera's pose at it is known.
     """
 
-    def __init__(self, renderer: Renderer, events: EventModel, intervals: SampleIntervals, camera_pose: Callable[[np.ndarray], np.ndarray], throw: BallisticThrow | None):
+    def __init__(self, renderer: Renderer, events: EventModel, intervals: SampleIntervals, camera_pose: Callable[[np.ndarray], np.ndarray], throw: BallisticThrow | None,
+                 causal: bool = False):
+        self.causal = causal
         self.renderer = renderer
         self.events = events
         self.intervals = intervals
@@ -97,9 +101,20 @@ class EventRenderLoop:
         width, height = self.renderer.full_rect[2], self.renderer.full_rect[3]
         return (max(rect[0] - margin, 0), max(rect[1] - margin, 0), min(rect[2] + margin, width), min(rect[3] + margin, height))
 
+    def _probe(self, time: float) -> np.ndarray:
+        """Camera poses (2, 4, 4) at ``time`` and PROBE_STEP later (causal: the motion of the step before, continued)."""
+        if not self.causal:
+            return self.camera_pose(np.array([time, time + PROBE_STEP]))
+        before, now = self.camera_pose(np.array([max(time - PROBE_STEP, 0.0), time]))
+        return np.stack([now, now @ np.linalg.inv(before) @ now])
+
+    def _next_full_after(self, time: float, interval: float) -> float:
+        grid = self.intervals.config.full_frame_grid_s
+        return time + interval if grid is None else min(time + interval, next_grid_time(time, grid))
+
     def _ball_interval(self, time: float) -> float:
         radius = self.renderer.scene.config.ball_radius
-        poses = self.camera_pose(np.array([time, time + PROBE_STEP]))
+        poses = self._probe(time)
         points = [
             (self.throw.position(t) + radius * _AXIS_POINTS - pose[:3, 3]) @ pose[:3, :3]
             for t, pose in zip((time, time + PROBE_STEP), poses)
@@ -125,11 +140,11 @@ class EventRenderLoop:
         sample_time = min(next_full, time + step_ball, end)
         T_sample = self.camera_pose(np.array([sample_time]))[0]
         full = sample_time >= next_full or sample_time >= end
-        probe = self.camera_pose(np.array([sample_time, sample_time + PROBE_STEP])) if full else None
+        probe = self._probe(sample_time) if full else None
         current_rect = self._ball_rect(sample_time, T_sample)
         if full:
             frame = self.renderer.render(T_sample, self._ball(sample_time))
-            self._next_full = sample_time + self.intervals.background(probe[0], probe[1], float(frame.depth.min()))
+            self._next_full = self._next_full_after(sample_time, self.intervals.background(probe[0], probe[1], float(frame.depth.min())))
             self.full_frames += 1
             self.last_full_time = sample_time
         else:
@@ -142,11 +157,11 @@ class EventRenderLoop:
         self.time = sample_time
 
     def _begin(self) -> None:
-        probe = self.camera_pose(np.array([0.0, PROBE_STEP]))
+        probe = self._probe(0.0)
         T_start = self.camera_pose(np.array([0.0]))[0]
         frame = self.renderer.render(T_start, self._ball(0.0))
         self.events.start(0.0, frame.intensity)
-        self._next_full = self.intervals.background(probe[0], probe[1], float(frame.depth.min()))
+        self._next_full = self._next_full_after(0.0, self.intervals.background(probe[0], probe[1], float(frame.depth.min())))
         self._previous_rect = self._ball_rect(0.0, T_start)
         self.time = self.last_full_time = 0.0
 

@@ -17,13 +17,21 @@ from legged_catch.simrobot.catch_trial import StaticEgoMotion
 STEP_S = 0.005  # the sim robot's physics step
 
 
+def _live_sampling(config):
+    """A full frame at every reported pose (the closed loop's setting): each report finalises its events."""
+    return replace(config, sampling=replace(config.sampling, full_frame_grid_s=STEP_S, max_interval_s=STEP_S))
+
+
 def _stream(camera: LiveEventCamera, times, poses):
     batches = [camera.advance(t, pose) for t, pose in zip(times, poses)]
     return {name: np.concatenate([getattr(batch, name) for batch in batches]) for name in "xytp"}
 
 
-def test_a_still_camera_sees_what_the_offline_simulation_renders(small_config):
+@pytest.mark.parametrize("grid", [False, True])
+def test_a_still_camera_sees_what_the_offline_simulation_renders(small_config, grid):
+    """The same sampling settings on both sides (today's default, and the closed loop's full frame per step)."""
     quiet = replace(small_config, event_model=EventModelConfig(noise_rate_hz=0.0))  # noise is drawn per ms here
+    quiet = _live_sampling(quiet) if grid else quiet
     base = np.eye(4)
     base[2, 3] = 0.55
     aimed = sample_throw(quiet.throw, base, np.random.default_rng(1))
@@ -40,7 +48,9 @@ def test_a_still_camera_sees_what_the_offline_simulation_renders(small_config):
         np.testing.assert_array_equal(events[name], getattr(recording, key)[offline])
 
 
-def test_two_half_intervals_give_the_events_of_the_whole_interval(small_config):
+@pytest.mark.parametrize("grid", [False, True])
+def test_two_half_intervals_give_the_events_of_the_whole_interval(small_config, grid):
+    small_config = _live_sampling(small_config) if grid else small_config
     ego = ScriptedEgoMotion(ScriptedEgoMotionConfig().scaled(3.0), np.random.default_rng(0))
     aimed = sample_throw(small_config.throw, ego.nominal_T_world_base(), np.random.default_rng(1))
     T_base_camera = small_config.camera.T_base_camera
@@ -58,7 +68,8 @@ def test_two_half_intervals_give_the_events_of_the_whole_interval(small_config):
         np.testing.assert_array_equal(halves[name], whole[name])
 
 
-def test_events_are_handed_on_once_final_in_time_order_with_the_sensor_noise(small_config):
+def test_each_report_finalises_its_events_in_time_order_with_the_sensor_noise(small_config):
+    small_config = _live_sampling(small_config)
     camera_pose = np.eye(4)
     camera_pose[:3, :3] = small_config.camera.T_base_camera[:3, :3]
     camera_pose[:3, 3] = (0.4, 0.0, 0.6)
@@ -67,7 +78,7 @@ def test_events_are_handed_on_once_final_in_time_order_with_the_sensor_noise(sma
     events = []
     for time in np.arange(1, 81) * STEP_S:
         batch = live.advance(time, camera_pose)
-        assert np.all(batch.t <= live.final_until_s * 1e6) and 0 <= time - live.final_until_s <= 0.004 + 1e-9
+        assert live.final_until_s == pytest.approx(time) and np.all(batch.t <= time * 1e6)
         events.append(batch.t)
     events = np.concatenate(events)
     assert np.all(np.diff(events) >= 0)
