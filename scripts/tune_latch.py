@@ -33,7 +33,8 @@ from legged_catch.eventsim.replay import NET_RADIUS, replay
 from legged_catch.onboard.frames import to_frame
 from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector, parse_optional_seconds
 from legged_catch.perception.recorded import frontend_for
-from legged_catch.simrobot.catch_trial import SPEED_BINS, first_ball_view_us
+from legged_catch.simrobot.ball_view import first_ball_view_us
+from legged_catch.simrobot.catch_trial import SPEED_BINS
 
 
 SPEED_EDGES = (SPEED_BINS[0][1][0], *(upper for _, (_, upper), _ in SPEED_BINS))  # the catch evaluation's bins

@@ -9,12 +9,14 @@ import signal
 import sys
 from pathlib import Path
 
+from legged_catch.onboard.estimate_delay import parse_latency_ms
 from legged_catch.onboard.estimators import ESTIMATORS, EstimatorUnavailable
 from legged_catch.onboard.net_target import NetTargetConfig, parse_optional_seconds
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadataError
 from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 from legged_catch.onboard.service import serve
+from legged_catch.onboard.target_strategies import TARGET_STRATEGIES, strategy_of
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 
 
@@ -37,12 +39,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--stable-latch-within-s", type=parse_optional_seconds, default=NetTargetConfig.stable_latch_within_s,
                         help="a settled median latches only once the impact is predicted this near ('none': at any "
                              "time, the rule before docs/latch.md)")
-    parser.add_argument("--refine-while-latched", choices=("on", "off"),
-                        default="on" if NetTargetConfig.refine_while_latched else "off",
-                        help="let a latched target follow a median that settles again")
-    parser.add_argument("--preview-before-latch", choices=("on", "off"),
-                        default="on" if NetTargetConfig.preview_before_latch else "off",
-                        help="send a settled median that is not latched yet (outside the latch window) as the target")
+    parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=strategy_of(NetTargetConfig()),
+                        help="how estimates become the net target: "
+                             + "; ".join(f"{name}: {s.summary}" for name, s in TARGET_STRATEGIES.items()))
+    parser.add_argument("--refine-until-s", type=float, default=NetTargetConfig.refine_until_s,
+                        help="--strategy refine: a latched target stops moving once the impact is this near")
+    parser.add_argument("--estimate-latency-ms", type=parse_latency_ms, dest="estimate_latency_s",
+                        default=RunnerConfig.estimate_latency_s,
+                        help="act on an estimate this long (robot time) after its update, or 'measured': after the "
+                             "update's own wall time (for a lock-step simulator; default 0: at once, as on the robot)")
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")
@@ -53,12 +58,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def runner_config(args: argparse.Namespace) -> RunnerConfig:
     """The runner's settings that the command line sets."""
-    return RunnerConfig(target=NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
-                                               stability_tolerance_m=args.stability_tolerance_m,
-                                               commit_time_to_impact_s=args.commit_time_to_impact_s,
-                                               stable_latch_within_s=args.stable_latch_within_s,
-                                               refine_while_latched=args.refine_while_latched == "on",
-                                               preview_before_latch=args.preview_before_latch == "on"))
+    target = NetTargetConfig(latch_after_stable_updates=args.latch_after_stable_updates,
+                             stability_tolerance_m=args.stability_tolerance_m,
+                             commit_time_to_impact_s=args.commit_time_to_impact_s,
+                             stable_latch_within_s=args.stable_latch_within_s, refine_until_s=args.refine_until_s)
+    return RunnerConfig(estimate_latency_s=args.estimate_latency_s,
+                        target=TARGET_STRATEGIES[args.strategy].configure(target))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -16,10 +16,9 @@ detections jump by metres; waiting for the median to settle trades a few fronten
 latency for a usable target. Points farther than ``max_target_offset_m`` from the nominal net,
 or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can catch.
 With ``refine_while_latched`` a median that has settled again on a newer estimate moves the latched
-point. Off by default: in the closed loop (scripts/evaluate_catch.py --aim lateral, seed 0, shipped
-policy) it caught fewer throws, 6 and 9 of the first 28 against 16 and 12 with the point held
-(docs/onboard.md). With ``preview_before_latch`` a settled median still outside the window is the
-target already; off by default, it caught no more (docs/latch.md).
+point, until the predicted impact is less than ``refine_until_s`` away. With ``preview_before_latch``
+a settled median still outside the window is the target already. Which of these a runner uses is
+its strategy (target_strategies.py); docs/latch.md says how the default was chosen.
 """
 
 from __future__ import annotations
@@ -41,7 +40,8 @@ class NetTargetConfig:
     max_latched_s: float = 2.0
     max_target_offset_m: float = 1.0  # training sampled targets within (0.3, 0.8, 0.15) m of the net
     max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
-    refine_while_latched: bool = False  # True: a median that settles again moves the latched point
+    refine_while_latched: bool = False  # True: a median that settles again moves the latched point...
+    refine_until_s: float = 0.15  # ...until the predicted impact is less than this away (then it stays)
     # A settled median latches only once the impact is this near (None: at any time, the rule before
     # docs/latch.md); the commit above still latches later. Chosen on recorded throws (docs/latch.md).
     stable_latch_within_s: float | None = 0.4
@@ -72,6 +72,8 @@ class NetTargetSelector:
             raise ValueError(f"latch_after_stable_updates must be >= 1 and stability_tolerance_m > 0, got {config}")
         if config.stable_latch_within_s is not None and not config.stable_latch_within_s > 0:
             raise ValueError(f"stable_latch_within_s must be positive or None, got {config.stable_latch_within_s}")
+        if not (np.isfinite(config.refine_until_s) and config.refine_until_s >= 0):
+            raise ValueError(f"refine_until_s must be a non-negative time, got {config.refine_until_s}")
         self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
         self.config = config
         self.latched_world: np.ndarray | None = None
@@ -128,7 +130,8 @@ class NetTargetSelector:
         if impact_t_us <= t_us:
             self._candidate, self.preview_world = None, None  # that ball has passed
         elif self.latched:
-            if settled and not np.array_equal(point_world, self.latched_world):
+            if (settled and not np.array_equal(point_world, self.latched_world)
+                    and impact_t_us - t_us >= self.config.refine_until_s * 1e6):
                 self._refine(point_world, impact_t_us)
         elif ((settled and self._stable_latch_allowed(impact_t_us - t_us))
               or impact_t_us - t_us < self.config.commit_time_to_impact_s * 1e6):

@@ -2,7 +2,9 @@
 
 Incoming datagrams feed the impact estimator (events, IMU, odometry) and the policy (robot
 state). The estimator is updated on its own grid (100 Hz by default) whenever odometry or a state
-passes the next grid time; the policy answers a robot state once per ``control_dt``. All timing
+passes the next grid time, and the runner acts on an estimate only once the frontend's compute
+time has passed on that clock (estimate_delay.py); the policy answers a robot state once per
+``control_dt``. All timing
 comes from the messages' robot time, so the same core runs against the real robot and, in
 lock-step, against a slower-than-real-time simulator. Anything wrong with an input is dropped and
 logged; anything that would make the command unsafe yields the nominal stance instead.
@@ -17,6 +19,7 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
+from legged_catch.onboard.estimate_delay import EstimateDelay
 from legged_catch.onboard.frames import pose_matrix, projected_gravity
 from legged_catch.onboard.health import LOG, DropLog, TimingStats
 from legged_catch.onboard.messages import (
@@ -68,6 +71,10 @@ class RunnerConfig:
     pose_timeout_s: float = 0.05  # robot time: odometry older than this at a policy step -> stance
     camera_width: int = 640  # DVXplorer
     camera_height: int = 480
+    # Robot time between a frontend update and the runner acting on its estimate; None: the update's measured
+    # wall time. 0 (at once) suits the robot, where the computing itself takes that time; a lock-step
+    # simulator stops the robot's clock while the frontend computes, so it needs the time counted here.
+    estimate_latency_s: float | None = 0.0
     target: NetTargetConfig = field(default_factory=NetTargetConfig)
 
 
@@ -102,6 +109,7 @@ class OnboardRunner:
         self.builder = ObservationBuilder(meta)
         self.safety = SafetyClamp(meta)
         self.target = NetTargetSelector(np.asarray(meta.net_offset_b), config.target)
+        self.delay = EstimateDelay(config.estimate_latency_s)
         self.drops = DropLog()
         self.holds: Counter[str] = Counter()
         self.received: Counter[str] = Counter()
@@ -200,6 +208,7 @@ class OnboardRunner:
         while self._next_frontend_t_us <= t_us:
             self._frontend_update(self._next_frontend_t_us)
             self._next_frontend_t_us += self._frontend_period_us
+        self._act_on_estimates(t_us)
 
     def _frontend_update(self, t_us: int) -> None:
         started = self.clock()
@@ -208,19 +217,31 @@ class OnboardRunner:
         except Exception as err:  # a perception failure must not stop the control loop
             self.drops.drop("frontend_error", f"update({t_us}): {type(err).__name__}: {err}")
             estimate = None
-        finally:
-            self.timing["frontend_update"].record(self.clock() - started)
+        compute_s = self.clock() - started
+        self.timing["frontend_update"].record(compute_s)
         if estimate is not None and self._transform_world_base is not None:
             detections = getattr(estimate, "detections", None)
-            self.target.observe(t_us, estimate.impact_point_base, estimate.time_to_impact_s,
-                                None if detections is None else len(detections), self._transform_world_base)
-        self._forget_released_throw()
+            self.delay.push(t_us, compute_s, estimate.impact_point_base, estimate.time_to_impact_s,
+                            None if detections is None else len(detections), self._transform_world_base)
 
-    def _forget_released_throw(self) -> None:
-        """After a released latch the frontend must not keep the old throw's median."""
-        if self.target.release_count != self._releases_seen:
-            self._releases_seen = self.target.release_count
-            self.estimator.reset()
+    def _act_on_estimates(self, t_us: int) -> None:
+        """Feed the target selector the estimates computed by now, at the time each became known."""
+        for pending in self.delay.ready(t_us):
+            waited_s = (pending.ready_t_us - pending.made_t_us) * 1e-6
+            time_left_s = None if pending.time_to_impact_s is None else pending.time_to_impact_s - waited_s
+            self.target.observe(pending.ready_t_us, pending.impact_point_base, time_left_s, pending.num_detections,
+                                pending.transform_world_base)
+            if self._forget_released_throw():
+                break
+
+    def _forget_released_throw(self) -> bool:
+        """After a released latch the frontend must not keep the old throw's median (True: it was forgotten)."""
+        if self.target.release_count == self._releases_seen:
+            return False
+        self._releases_seen = self.target.release_count
+        self.estimator.reset()
+        self.delay.clear()
+        return True
 
     # ---- policy -------------------------------------------------------------------------------
     def _on_state(self, state: RobotState) -> JointTargets | None:

@@ -10,6 +10,8 @@ import select
 import socket
 from dataclasses import dataclass
 
+import numpy as np
+
 from legged_catch.onboard.messages import Message, encode
 
 MAX_DATAGRAM = 65507
@@ -27,6 +29,39 @@ class UdpAddress:
         if not sep or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
             raise ValueError(f"address must be host:port, got {text!r}")
         return cls(host, int(port))
+
+
+@dataclass(frozen=True)
+class WireFaults:
+    """What a faulty link does to every datagram, in each direction: lose it with probability ``drop``, else
+    delay it by a uniform random time in [0, ``jitter_s``] (so that later datagrams may overtake it)."""
+
+    drop: float = 0.0
+    jitter_s: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.drop <= 1.0:
+            raise ValueError(f"drop must be a share of datagrams in [0, 1], got {self.drop}")
+        if not (np.isfinite(self.jitter_s) and self.jitter_s >= 0.0):
+            raise ValueError(f"jitter must be a non-negative time, got {self.jitter_s} s")
+
+    @property
+    def active(self) -> bool:
+        return self.drop > 0 or self.jitter_s > 0
+
+
+class FaultyLink:
+    """One direction of a faulty wire: the fate of each datagram put on it."""
+
+    def __init__(self, faults: WireFaults, rng: np.random.Generator):
+        self.faults, self.rng = faults, rng
+
+    def delay_us(self) -> int | None:
+        """Microseconds until the next datagram arrives, or None when it is lost."""
+        if self.faults.drop > 0 and self.rng.random() < self.faults.drop:
+            return None
+        return int(round(self.rng.uniform(0.0, self.faults.jitter_s) * 1e6)) if self.faults.jitter_s > 0 else 0
 
 
 class UdpEndpoint:

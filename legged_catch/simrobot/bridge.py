@@ -5,6 +5,13 @@ at every control step it sends the robot state and waits (wall clock, bounded) f
 joint targets for exactly that state, so a slow frontend slows the simulation instead of
 changing its result. The runner's own step times are reported separately.
 
+The wire may be faulty (``WireFaults``): each datagram, in either direction, is lost with a given
+probability or delayed by a random time of robot time. A delayed datagram to the runner is sent
+once the robot's clock has passed its arrival time (later ones may overtake it), and the bridge
+waits for the answer to a state only once that state was delivered; a delayed answer takes effect
+at the first physics step after it arrives, and until then the drive keeps its previous targets,
+as a real drive does.
+
 A run may replay a rehearsal (catch_trial.py): from the rehearsal's start state, while the runner
 still answers as in the rehearsal (no latch, the same net target), the rehearsal's joint targets are
 applied, so the robot retraces the path its camera's events were rendered for. The runner's own
@@ -15,6 +22,8 @@ steps), and the gap at the last retraced step is logged (``replay_gap_rad``).
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import logging
 import time
 from dataclasses import dataclass, field
@@ -23,7 +32,8 @@ from typing import Protocol
 import numpy as np
 
 from legged_catch.onboard.messages import (MAX_EVENTS_PER_MESSAGE, EventBatch, JointTargets, Message, MessageError,
-                                           TargetFlags, decode)
+                                           RobotState, TargetFlags, decode)
+from legged_catch.onboard.transport import FaultyLink, WireFaults
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.robot import MujocoRobot
 
@@ -39,8 +49,9 @@ class Endpoint(Protocol):
 
 
 class EventSource(Protocol):
-    def between(self, t0_us: int, t1_us: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Events (x, y, t_us, p) with t0_us < t <= t1_us, time-sorted."""
+    def advance(self, t_us: int, T_world_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The camera reached ``T_world_camera`` at robot time ``t_us``: the events (x, y, t_us, p) that became
+        final since the last call, time-sorted."""
 
 
 class Ball(Protocol):
@@ -51,7 +62,7 @@ class Ball(Protocol):
 class NoEvents:
     """A blind camera: the runner sees no ball."""
 
-    def between(self, t0_us: int, t1_us: int):
+    def advance(self, t_us: int, T_world_camera: np.ndarray):
         empty = np.zeros(0, np.int64)
         return empty, empty, empty, empty
 
@@ -60,6 +71,7 @@ class NoEvents:
 class BridgeConfig:
     answer_timeout_s: float = 5.0  # wall clock the sim waits for the runner's targets
     after_crossing_s: float = 0.1  # keep simulating this long after the ball passes the net plane
+    faults: WireFaults = field(default_factory=WireFaults)
 
 
 @dataclass
@@ -71,10 +83,14 @@ class EpisodeLog:
     crossing_t_us: int | None = None
     latch_t_us: int | None = None
     latched_target_b: np.ndarray | None = None
+    latch_T_world_base: np.ndarray | None = None  # the base pose when the latched target first took effect
     last_flags: TargetFlags = TargetFlags.NONE  # of the last answer: tells whether a latch is still held
     held_stance_steps: int = 0
-    missed_answers: int = 0
+    missed_answers: int = 0  # states delivered to the runner that it did not answer in time
     stale_answers: int = 0
+    lost_to_runner: int = 0  # datagrams the faulty wire lost on the way to the runner
+    lost_from_runner: int = 0  # answers it lost on the way back
+    non_finite_commands: int = 0  # answers with a NaN or inf (never applied)
     fell: bool = False
     control_steps: int = 0
     net_targets_b: list[np.ndarray] = field(default_factory=list)
@@ -92,13 +108,20 @@ class LockstepBridge:
         self.decimation = int(round(control_dt / robot.dt))
         if self.decimation < 1 or abs(self.decimation * robot.dt - control_dt) > 1e-9:
             raise ValueError(f"control_dt {control_dt} is not a multiple of the physics step {robot.dt}")
-        self._last_sent_event_us = -1
+        rng = np.random.default_rng(config.faults.seed)
+        self._to_runner, self._from_runner = FaultyLink(config.faults, rng), FaultyLink(config.faults, rng)
+        self._outbox: list[tuple[int, int, Message]] = []  # (arrival time, order, message) on the way to the runner
+        self._order = itertools.count()
+        self._awaited: list[int] = []  # times of states delivered to the runner and not answered yet
+        self._arriving: list[tuple[int, int, JointTargets]] = []  # answers on their way back
         self._rehearsal: EpisodeLog | None = None
 
     def run(self, duration_s: float, events: EventSource = NoEvents(), ball: Ball | None = None,
             log: EpisodeLog | None = None, rehearsal: EpisodeLog | None = None) -> EpisodeLog:
         """Simulate ``duration_s`` in lock-step (stops early once the ball is past the net); ``rehearsal``:
         the log of a run from this same robot state, to retrace while the runner answers as it did."""
+        if rehearsal is not None and self.config.faults.active:
+            raise ValueError("a rehearsal cannot be retraced over a faulty wire: its answers would not come as they did")
         log = log or EpisodeLog()
         self._rehearsal = rehearsal
         end_us = self.robot.t_us + int(duration_s * 1e6)
@@ -113,49 +136,71 @@ class LockstepBridge:
         return log
 
     def _physics_step(self, events: EventSource, ball: Ball | None, log: EpisodeLog) -> None:
+        self._apply_arrived(log)
         t_before, T_before = self.robot.data.time, self.robot.T_world_base
         self.robot.step()
         t_us, t_after, T_after = self.robot.t_us, self.robot.data.time, self.robot.T_world_base
         log.base_t_s.append(t_after)
         log.base_poses.append(T_after)
-        self._send_events(events, t_us)
-        self.endpoint.send(self.robot.imu())
-        self.endpoint.send(self.robot.pose())
+        if log.crossing_t_us is None:  # once the ball is past the net, its events can change nothing
+            self._send_events(events.advance(t_us, T_after @ self.robot.T_base_camera), log)
+        self._send(self.robot.imu(), log)
+        self._send(self.robot.pose(), log)
+        self._await_answers(log)
         if ball is not None and log.crossing_t_us is None:
             distance = self.net.crossing(ball.position(t_before), T_before, ball.position(t_after), T_after)
             if distance is not None:
                 log.crossing_t_us, log.crossing_distance_m = t_us, distance
                 log.caught = distance < self.net.radius
 
-    def _send_events(self, events: EventSource, t_us: int) -> None:
-        x, y, t, p = events.between(self._last_sent_event_us, t_us)
-        self._last_sent_event_us = t_us
+    def _send_events(self, events: tuple[np.ndarray, ...], log: EpisodeLog) -> None:
+        x, y, t, p = events
         for start in range(0, len(x), MAX_EVENTS_PER_MESSAGE):
             chunk = slice(start, start + MAX_EVENTS_PER_MESSAGE)
-            self.endpoint.send(EventBatch(int(t[chunk][0]), x[chunk].astype(np.uint16), y[chunk].astype(np.uint16),
-                                          t[chunk].astype(np.int64), p[chunk].astype(np.uint8)))
+            self._send(EventBatch(int(t[chunk][0]), x[chunk].astype(np.uint16), y[chunk].astype(np.uint16),
+                                  t[chunk].astype(np.int64), p[chunk].astype(np.uint8)), log)
+
+    def _send(self, message: Message, log: EpisodeLog) -> None:
+        """Put a message on the wire to the runner, then deliver whatever has arrived by now."""
+        delay_us = self._to_runner.delay_us()
+        if delay_us is None:
+            log.lost_to_runner += 1
+        else:
+            heapq.heappush(self._outbox, (message.t_us + delay_us, next(self._order), message))
+        while self._outbox and self._outbox[0][0] <= self.robot.t_us:
+            _, _, arrived = heapq.heappop(self._outbox)
+            self.endpoint.send(arrived)
+            if isinstance(arrived, RobotState):
+                self._awaited.append(arrived.t_us)
 
     def _control_step(self, log: EpisodeLog) -> None:
         state = self.robot.state()
-        self.endpoint.send(state)
-        answer = self._await_answer(state.t_us, log)
+        self._send(state, log)
+        answer = self._await_answers(log).get(state.t_us)
+        self._apply_arrived(log)
         step = log.control_steps
         log.control_steps += 1
         replayed = self._rehearsed_targets(step, answer, log)
         if replayed is not None:
             self.robot.targets = replayed
-        elif answer is not None:
-            self.robot.targets = answer.joint_pos_target.astype(np.float64)
         log.applied_targets.append(self.robot.targets.copy())
-        if answer is None:
-            log.missed_answers += 1  # a real drive keeps its last target
-            return
-        log.net_targets_b.append(answer.net_target_b)
-        log.last_flags = answer.flags
-        if answer.flags & TargetFlags.HOLDING_STANCE:
-            log.held_stance_steps += 1
-        if answer.flags & TargetFlags.TARGET_LATCHED and log.latch_t_us is None:
-            log.latch_t_us, log.latched_target_b = state.t_us, answer.net_target_b
+
+    def _apply_arrived(self, log: EpisodeLog) -> None:
+        """The answers that have reached the robot by now take effect, in the order they arrived."""
+        while self._arriving and self._arriving[0][0] <= self.robot.t_us:
+            _, _, answer = heapq.heappop(self._arriving)
+            targets, net_target = answer.joint_pos_target, answer.net_target_b
+            if not (np.all(np.isfinite(targets)) and np.all(np.isfinite(net_target))):
+                log.non_finite_commands += 1  # the runner must never send one; the drive would refuse it
+                continue
+            self.robot.targets = targets.astype(np.float64)
+            log.net_targets_b.append(net_target)
+            log.last_flags = answer.flags
+            if answer.flags & TargetFlags.HOLDING_STANCE:
+                log.held_stance_steps += 1
+            if answer.flags & TargetFlags.TARGET_LATCHED and log.latch_t_us is None:
+                log.latch_t_us, log.latched_target_b = answer.t_us, net_target
+                log.latch_T_world_base = self.robot.T_world_base
 
     def _rehearsed_targets(self, step: int, answer: JointTargets | None, log: EpisodeLog) -> np.ndarray | None:
         """The rehearsal's targets for this control step while the runner still answers as in the rehearsal."""
@@ -174,22 +219,39 @@ class LockstepBridge:
         log.replayed_steps += 1
         return target.copy()
 
-    def _await_answer(self, t_us: int, log: EpisodeLog) -> JointTargets | None:
+    def _await_answers(self, log: EpisodeLog) -> dict[int, JointTargets]:
+        """Wait (wall clock, bounded) for the answers to every state delivered so far; returns them by state
+        time, lost ones included (a lost answer is known at once: the wire here is the simulation's)."""
+        answers: dict[int, JointTargets] = {}
         deadline = time.monotonic() + self.config.answer_timeout_s
-        while (remaining := deadline - time.monotonic()) > 0:
+        while self._awaited and (remaining := deadline - time.monotonic()) > 0:
             for datagram in self.endpoint.receive(min(remaining, 0.05)):
                 try:
                     _, message = decode(datagram)
                 except MessageError as err:
                     LOG.warning("dropped a malformed answer: %s", err)
                     continue
-                if isinstance(message, JointTargets) and message.t_us == t_us:
-                    return message
-                log.stale_answers += 1  # e.g. the runner's watchdog stance while the sim was busy
-        LOG.warning("no joint targets for the state at t=%d us within %.1f s", t_us, self.config.answer_timeout_s)
-        return None
+                if not isinstance(message, JointTargets) or message.t_us not in self._awaited:
+                    log.stale_answers += 1  # e.g. the runner's watchdog stance while the sim was busy
+                    continue
+                self._awaited.remove(message.t_us)
+                answers[message.t_us] = message
+                delay_us = self._from_runner.delay_us()
+                if delay_us is None:
+                    log.lost_from_runner += 1
+                else:
+                    heapq.heappush(self._arriving, (self.robot.t_us + delay_us, next(self._order), message))
+        for t_us in self._awaited:
+            LOG.warning("no joint targets for the state at t=%d us within %.1f s", t_us, self.config.answer_timeout_s)
+            log.missed_answers += 1  # a real drive keeps its last target
+        self._awaited.clear()
+        return answers
 
     def drain(self) -> None:
-        """Forget answers that arrived while the sim was not listening (between throws)."""
+        """Forget answers that arrived while the sim was not listening (between throws), and what is still on
+        the wire (the robot is reset next)."""
         while self.endpoint.receive(0.0):
             pass
+        self._outbox.clear()
+        self._arriving.clear()
+        self._awaited.clear()

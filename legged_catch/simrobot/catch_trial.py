@@ -1,16 +1,24 @@
-"""One closed-loop throw: settle, sample a throw at the robot, render its events, run it, score it.
+"""One closed-loop throw: settle, sample a throw at the robot, stream its events, run it, score it.
 
-The events (legged_catch.eventsim) must be rendered before the throw runs, for the path the camera
-will take, and the robot sways a little while it stands (up to about 2 degrees and 3 cm during a
-slow throw). So the wait is rehearsed: from the settled state the robot stands in the loop for as
-long as the throw lasts, the events are rendered along that logged camera path, the robot is put
-back into the settled state, and the throw runs. Until the runner latches, the bridge applies the
-rehearsal's joint targets, so the robot retraces the rehearsed path and the events, the IMU and the
-poses it reports agree (``rehearsal_deviation_*`` checks it). The runner's answers differ from those
-targets only through its memory of its previous action, which fades within about ten steps
-(``rehearsal_command_gap_rad``, bridge.py). After the latch the runner's answers drive, and the
-perception no longer steers the robot. The ball is ballistic (the eventsim throw) and does not
-touch the robot: a catch is its centre passing through the net ring (see net_ring.py).
+The events (legged_catch.eventsim) come in one of two ways (``EVENT_MODES``):
+
+- ``live`` (the default): the robot's event camera renders each physics step's events from the camera
+  poses the robot actually went through (``eventsim.live_camera``), so the robot may move on early
+  estimates and the frontend sees the events of that motion, as on the robot.
+- ``rehearsed`` (kept for A/B runs): the events must be rendered before the throw runs, for the path
+  the camera will take, and the robot sways a little while it stands (up to about 2 degrees and
+  3 cm during a slow throw). So the wait is rehearsed: from the settled state the robot stands in
+  the loop for as long as the throw lasts, the events are rendered along that logged camera path,
+  the robot is put back into the settled state, and the throw runs. Until the runner latches, the
+  bridge applies the rehearsal's joint targets, so the robot retraces the rehearsed path and the
+  events, the IMU and the poses it reports agree (``rehearsal_deviation_*`` checks it). The
+  runner's answers differ from those targets only through its memory of its previous action, which
+  fades within about ten steps (``rehearsal_command_gap_rad``, bridge.py). After the latch the
+  runner's answers drive, and the perception no longer steers the robot.
+
+Both modes throw the same ball at the same settled robot for a seed. The ball is ballistic (the
+eventsim throw) and does not touch the robot: a catch is its centre passing through the net ring
+(see net_ring.py).
 """
 
 from __future__ import annotations
@@ -23,11 +31,14 @@ from scipy.spatial.transform import Rotation
 
 from legged_catch.eventsim.camera import CameraConfig
 from legged_catch.eventsim.ego_motion import LoggedEgoMotion
+from legged_catch.eventsim.ground_truth import impact_point_in_base
+from legged_catch.eventsim.live_camera import LiveEventCamera
 from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.simulator import SimulationConfig, crossing_time, simulate_throw
-from legged_catch.eventsim.throw import BallisticThrow, sample_throw
+from legged_catch.eventsim.throw import AimedThrow, BallisticThrow, sample_throw
 from legged_catch.onboard.messages import TargetFlags
-from legged_catch.simrobot.bridge import EpisodeLog, LockstepBridge
+from legged_catch.simrobot.ball_view import first_view_us
+from legged_catch.simrobot.bridge import EpisodeLog, EventSource, LockstepBridge
 from legged_catch.simrobot.robot import MujocoRobot
 
 # Paper Table I: the catch evaluation's speed bins (label, release speed range in m/s, published catch rate).
@@ -40,6 +51,10 @@ class TrialConfig:
     episode_gap_s: float = 1.0  # robot clock skipped at each reset, so every stream keeps moving forward
     flight_margin_s: float = 0.5  # simulate this long past the recording if the ball has not crossed yet
     rehearsal_margin_s: float = 0.1  # rehearse the wait this much past the crossing seen from the settled pose
+    # Live events: the static scene's full frames may move this many pixels apart (eventsim SamplingConfig) while
+    # the robot lunges; 1 px there costs about 1 s of CPU per 5 ms of lunge. A standing robot's camera moves far
+    # less than a pixel between full frames either way, and the ball's box keeps the 1 px rule.
+    live_background_flow_px: float = 4.0
 
 
 @dataclass(frozen=True)
@@ -49,11 +64,11 @@ class TrialResult:
     caught: bool
     crossing_distance_m: float | None
     first_ball_view_to_latch_ms: float | None
-    latched_target_error_m: float | None  # |latched target - true impact point|, both in the standing base frame
+    latched_target_error_m: float | None  # |latched target - true impact point|, both in the base frame at the latch
     started_latched: bool  # the runner still held a latch from before when the ball left: not a clean throw
-    rehearsal_deviation_deg: float  # largest rotation of the base from its rehearsed path before the latch
-    rehearsal_deviation_m: float  # largest shift of the base from its rehearsed path before the latch
-    rehearsal_command_gap_rad: float  # max |runner's answer - rehearsed joint target| at the last retraced step
+    rehearsal_deviation_deg: float | None  # rehearsed events: largest rotation of the base from its path before the latch
+    rehearsal_deviation_m: float | None  # rehearsed events: largest shift of the base from its path before the latch
+    rehearsal_command_gap_rad: float | None  # rehearsed: max |runner's answer - rehearsed target| at the last retraced step
     log: EpisodeLog
 
     @property
@@ -77,18 +92,64 @@ class RecordedEvents:
     def __init__(self, recording: Recording, offset_us: int):
         self.t_us = recording.events_t_us.astype(np.int64) + offset_us
         self.x, self.y, self.p = recording.events_x, recording.events_y, (recording.events_p > 0).astype(np.uint8)
+        self._sent = 0
 
-    def between(self, t0_us: int, t1_us: int):
-        lo, hi = np.searchsorted(self.t_us, [t0_us, t1_us], side="right")
-        return self.x[lo:hi], self.y[lo:hi], self.t_us[lo:hi], self.p[lo:hi]
+    def advance(self, t_us: int, T_world_camera: np.ndarray):
+        """The recorded events up to ``t_us`` not sent yet (the camera path was fixed when they were rendered)."""
+        lo, self._sent = self._sent, int(np.searchsorted(self.t_us, t_us, side="right"))
+        return self.x[lo:self._sent], self.y[lo:self._sent], self.t_us[lo:self._sent], self.p[lo:self._sent]
 
 
-class OffsetBall:
-    def __init__(self, throw: BallisticThrow, offset_s: float):
-        self.throw, self.offset_s = throw, offset_s
+class LiveEvents:
+    """A live event camera (its time 0 = robot time ``offset_us``) streamed on the robot clock."""
 
-    def position(self, t: float) -> np.ndarray:
-        return self.throw.position(t - self.offset_s)
+    def __init__(self, camera: LiveEventCamera, offset_us: int):
+        self.camera, self.offset_us = camera, offset_us
+
+    def advance(self, t_us: int, T_world_camera: np.ndarray):
+        events = self.camera.advance((t_us - self.offset_us) * 1e-6, T_world_camera)
+        return events.x, events.y, events.t + self.offset_us, (events.p > 0).astype(np.uint8)
+
+
+@dataclass
+class ThrowRun:
+    """How a throw is run: its events, how long, and (rehearsed) the rehearsal to retrace and its path."""
+
+    events: EventSource
+    offset_s: float  # robot time of the throw's time 0
+    duration_s: float
+    rehearsal: EpisodeLog | None = None
+    rehearsed_path: LoggedEgoMotion | None = None
+
+
+# (bridge, robot, sim config, seed, aimed throw, trial config) -> the throw's run, with the robot ready for it
+EventMode = Callable[[LockstepBridge, MujocoRobot, SimulationConfig, int, AimedThrow, TrialConfig], ThrowRun]
+
+
+def live_run(bridge: LockstepBridge, robot: MujocoRobot, sim_config: SimulationConfig, seed: int, aimed: AimedThrow,
+             config: TrialConfig) -> ThrowRun:
+    """The camera renders what it sees as the robot moves."""
+    standing_s = crossing_time(aimed.throw, StaticEgoMotion(robot.T_world_base)) + sim_config.time_after_crossing_s
+    # A full frame at every physics step, where the robot reports its pose: each step's events are final when sent.
+    sampling = replace(sim_config.sampling, full_frame_grid_s=robot.dt, max_interval_s=robot.dt,
+                       max_background_flow_px_per_sample=config.live_background_flow_px)
+    camera = LiveEventCamera(replace(sim_config, sampling=sampling), seed, aimed.throw, robot.T_world_camera)
+    return ThrowRun(LiveEvents(camera, robot.t_us), robot.data.time, standing_s + config.flight_margin_s)
+
+
+def rehearsed_run(bridge: LockstepBridge, robot: MujocoRobot, sim_config: SimulationConfig, seed: int,
+                  aimed: AimedThrow, config: TrialConfig) -> ThrowRun:
+    """The events are rendered in advance along a rehearsed wait, which the robot retraces until the latch."""
+    base = robot.T_world_base
+    ego, rehearsal = rehearse_standing(bridge, robot, crossing_time(aimed.throw, StaticEgoMotion(base))
+                                       + sim_config.time_after_crossing_s + config.rehearsal_margin_s, config.episode_gap_s)
+    recording, _ = simulate_throw(sim_config, seed, aimed=aimed, ego=ego)
+    bridge.drain()  # the runner's watchdog stance while the events were rendered
+    return ThrowRun(RecordedEvents(recording, robot.t_us), robot.data.time, recording.duration_s + config.flight_margin_s,
+                    rehearsal, ego)
+
+
+EVENT_MODES: dict[str, EventMode] = {"live": live_run, "rehearsed": rehearsed_run}
 
 
 def camera_config_for(robot: MujocoRobot, base: CameraConfig = CameraConfig()) -> CameraConfig:
@@ -106,49 +167,34 @@ def pitch_camera(robot: MujocoRobot, pitch_up_deg: float) -> None:
     robot.T_base_camera = replace(camera_config_for(robot), pitch_up_deg=pitch_up_deg).T_base_camera
 
 
-def first_ball_view_us(recording: Recording, offset_us: int) -> int | None:
-    """Robot time the ball centre first projects into the (undistorted) image after release."""
-    fx, fy, cx, cy = recording.camera_intrinsics
-    width, height = recording.camera_size
-    after = recording.pose_t_us >= recording.release_t_us
-    T_camera_world = np.linalg.inv(recording.T_world_camera[after])
-    ball = np.einsum("nij,nj->ni", T_camera_world[:, :3, :3], recording.ball_position_world[after]) + T_camera_world[:, :3, 3]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u, v = fx * ball[:, 0] / ball[:, 2] + cx, fy * ball[:, 1] / ball[:, 2] + cy
-    visible = (ball[:, 2] > 0) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
-    return int(recording.pose_t_us[after][visible][0]) + offset_us if visible.any() else None
-
-
 def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.ndarray, sim_config: SimulationConfig,
               speed_range: tuple[float, float], seed: int, config: TrialConfig = TrialConfig(),
-              announce: Callable[[Recording, int, np.ndarray], None] | None = None) -> TrialResult:
-    """``announce(recording, offset_us, T_world_base)``, if given, learns each throw before it flies (a
-    sim-only estimator, truth_estimator.py)."""
+              announce: Callable[[BallisticThrow], None] | None = None, events: str = "live") -> TrialResult:
+    """``events``: a name in EVENT_MODES. ``announce(throw)``, if given, learns each throw (in robot time) before it
+    flies (a sim-only estimator, truth_estimator.py)."""
+    if events not in EVENT_MODES:
+        raise ValueError(f"unknown event mode {events!r}; known: {sorted(EVENT_MODES)}")
     rng = np.random.default_rng(seed)
     robot.reset(default_joint_pos, time_s=robot.data.time + config.episode_gap_s)
     settle = bridge.run(config.settle_s)
     bridge.drain()
-    base = robot.T_world_base
-    aimed = sample_throw(replace(sim_config.throw, speed_range=speed_range), base, rng)
-    ego, rehearsal = rehearse_standing(bridge, robot, crossing_time(aimed.throw, StaticEgoMotion(base))
-                                       + sim_config.time_after_crossing_s + config.rehearsal_margin_s, config.episode_gap_s)
-    recording, _ = simulate_throw(sim_config, seed, aimed=aimed, ego=ego)
-    bridge.drain()  # the runner's watchdog stance while the events were rendered
-    offset_s = robot.data.time
-    offset_us = robot.t_us
+    aimed = sample_throw(replace(sim_config.throw, speed_range=speed_range), robot.T_world_base, rng)
+    run = EVENT_MODES[events](bridge, robot, sim_config, seed, aimed, config)
+    thrown = replace(aimed.throw, release_time=aimed.throw.release_time + run.offset_s)  # on the robot clock
     if announce is not None:
-        announce(recording, offset_us, ego.T_world_base(np.array([recording.crossing_t_us * 1e-6]))[0])
-    log = bridge.run(recording.duration_s + config.flight_margin_s, events=RecordedEvents(recording, offset_us),
-                     ball=OffsetBall(aimed.throw, offset_s), rehearsal=rehearsal)
-    deviation_deg, deviation_m = rehearsal_deviation(log, ego, offset_s)
-    seen_us = first_ball_view_us(recording, offset_us)
+        announce(thrown)
+    log = bridge.run(run.duration_s, events=run.events, ball=thrown, rehearsal=run.rehearsal)
+    seen_us = first_view_us(sim_config.camera, np.round(np.array(log.base_t_s) * 1e6).astype(np.int64),
+                            np.array(log.base_poses) @ sim_config.camera.T_base_camera,
+                            thrown.position(np.array(log.base_t_s)), int(round(thrown.release_time * 1e6)))
     latency = (log.latch_t_us - seen_us) / 1e3 if log.latch_t_us is not None and seen_us is not None else None
     error = (None if log.latched_target_b is None
-             else float(np.linalg.norm(log.latched_target_b - recording.crossing_point_base)))
+             else float(np.linalg.norm(log.latched_target_b - impact_point_in_base(thrown, log.latch_T_world_base)[0])))
     lateral, vertical = (float(v) for v in aimed.aim_offset_in_plane)
+    deviation = (None, None) if run.rehearsed_path is None else rehearsal_deviation(log, run.rehearsed_path, run.offset_s)
     return TrialResult(aimed.speed, (lateral, vertical), log.caught, log.crossing_distance_m, latency, error,
-                       bool(settle.last_flags & TargetFlags.TARGET_LATCHED), deviation_deg, deviation_m,
-                       log.replay_gap_rad, log)
+                       bool(settle.last_flags & TargetFlags.TARGET_LATCHED), *deviation,
+                       None if run.rehearsal is None else log.replay_gap_rad, log)
 
 
 def rehearse_standing(bridge: LockstepBridge, robot: MujocoRobot, duration_s: float,

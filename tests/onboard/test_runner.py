@@ -268,10 +268,11 @@ class Refining(ScriptedEstimator):
         return CountedEstimate(np.array(point), 0.5, np.zeros((len(self.updates), 3)))
 
 
-@pytest.mark.parametrize("refine, final_y", [(True, 0.4), (False, 0.3)])
-def test_latched_target_follows_a_median_that_settles_again(policy_path, metadata, refine, final_y):
-    runner = OnboardRunner(OnnxPolicy(policy_path), Refining(),
-                           RunnerConfig(target=NetTargetConfig(refine_while_latched=refine, stable_latch_within_s=None)))
+@pytest.mark.parametrize("refine, until_s, final_y", [(True, 0.0, 0.4), (False, 0.0, 0.3), (True, 0.55, 0.3)])
+def test_latched_target_follows_a_median_that_settles_again(policy_path, metadata, refine, until_s, final_y):
+    """Until ``refine_until_s`` before the impact (the Refining estimator's impact is always 0.5 s away)."""
+    target = NetTargetConfig(refine_while_latched=refine, stable_latch_within_s=None, refine_until_s=until_s)
+    runner = OnboardRunner(OnnxPolicy(policy_path), Refining(), RunnerConfig(target=target))
     answers = run_steps(runner, metadata, 400_000)
     latched = [a for a in answers if a.flags & TargetFlags.TARGET_LATCHED]
     np.testing.assert_allclose(latched[0].net_target_b, [0.0, 0.3, 0.6])  # the first settled point, at 230 ms
@@ -279,4 +280,35 @@ def test_latched_target_follows_a_median_that_settles_again(policy_path, metadat
     assert runner.target.latch_count == 1 and runner.target.latch_t_us == 230_000
     # The jump itself is not settled: the point moves only after 3 more updates agree (330 ms).
     moved = [a.t_us for a in latched if a.net_target_b[1] > 0.35]
-    assert moved == ([340_000, 360_000, 380_000] if refine else [])
+    assert moved == ([340_000, 360_000, 380_000] if final_y == 0.4 else [])
+
+
+@pytest.mark.parametrize("latency_ms", [0, 10, 30])
+def test_an_estimate_acts_exactly_the_latency_after_its_update(policy_path, metadata, latency_ms):
+    config = RunnerConfig(estimate_latency_s=latency_ms / 1e3, target=NetTargetConfig(stable_latch_within_s=None))
+    runner = OnboardRunner(OnnxPolicy(policy_path), ScriptedEstimator(ball_from_us=200_000), config)
+    run_steps(runner, metadata, 400_000)
+    # Settled by the update at 230 ms (see above); the runner learns it latency_ms later, with less time to go.
+    assert runner.target.latch_t_us == 230_000 + 1000 * latency_ms
+    assert runner.target.release_t_us == 230_000 + 400_000 + 1_000_000  # the impact itself has not moved
+
+
+class SlowEstimator(ScriptedEstimator):
+    """Takes 7 ms of (fake) wall time per update."""
+
+    def __init__(self, clock, ball_from_us):
+        super().__init__(ball_from_us)
+        self.clock = clock
+
+    def update(self, t_us):
+        self.clock.now += 0.007
+        return super().update(t_us)
+
+
+def test_a_measured_latency_is_each_updates_own_compute_time(policy_path, metadata):
+    clock = type("Clock", (), {"now": 0.0, "__call__": lambda self: self.now})()
+    config = RunnerConfig(estimate_latency_s=None, target=NetTargetConfig(stable_latch_within_s=None))
+    runner = OnboardRunner(OnnxPolicy(policy_path), SlowEstimator(clock, 200_000), config, clock=clock)
+    run_steps(runner, metadata, 400_000)
+    assert runner.target.latch_t_us == 237_000
+    assert runner.timing["frontend_update"].summary()["mean_ms"] == pytest.approx(7.0)

@@ -8,6 +8,8 @@ import sys
 import pytest
 
 from legged_catch import ROOT_DIR
+from legged_catch.onboard.__main__ import runner_config
+from legged_catch.onboard.net_target import NetTargetConfig
 
 SCRIPT = ROOT_DIR / "scripts/evaluate_catch.py"
 
@@ -20,7 +22,8 @@ def _run(*args: str) -> subprocess.CompletedProcess:
 def test_help_names_the_issue_flags():
     result = _run("--help")
     assert result.returncode == 0
-    for flag in ("--throws-per-bin", "--seed", "--json", "--policy"):
+    for flag in ("--throws-per-bin", "--seed", "--json", "--policy", "--events", "--latency-ms", "--strategy", "--drop",
+                 "--jitter-ms"):
         assert flag in result.stdout
 
 
@@ -37,35 +40,53 @@ def test_latch_flags_reach_the_runner_command_line(monkeypatch):
     from tests.scripts.conftest import load_script
 
     evaluate = load_script("evaluate_catch")
-    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--preview-before-latch", "on",
-                                      "--stable-latch-within-s", "none", "--commit-time-to-impact-s", "0.45"])
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--strategy", "refine", "--refine-until-s", "0.15",
+                                      "--stable-latch-within-s", "none", "--commit-time-to-impact-s", "0.45",
+                                      "--latency-ms", "measured"])
     flags = evaluate.runner_args(evaluate.parse_args())
-    runner = runner_parse_args(["--policy", "policy.onnx", *flags])
-    assert runner.preview_before_latch == "on" and runner.refine_while_latched == "off"
-    assert runner.stable_latch_within_s is None and runner.commit_time_to_impact_s == 0.45
+    config = runner_config(runner_parse_args(["--policy", "policy.onnx", *flags]))
+    assert config.target.preview_before_latch and config.target.refine_while_latched
+    assert config.target.refine_until_s == 0.15 and config.estimate_latency_s is None
+    assert config.target.stable_latch_within_s is None and config.target.commit_time_to_impact_s == 0.45
     monkeypatch.setattr(sys, "argv", ["evaluate_catch.py"])
-    defaults = runner_parse_args(["--policy", "policy.onnx", *evaluate.runner_args(evaluate.parse_args())])
-    assert defaults.stable_latch_within_s == 0.4 and defaults.preview_before_latch == "off"
+    defaults = runner_config(runner_parse_args(["--policy", "policy.onnx", *evaluate.runner_args(evaluate.parse_args())]))
+    assert defaults.estimate_latency_s == 0.01  # the paper's 10 ms budget
+    assert defaults.target == NetTargetConfig()  # the runner's own strategy and latch rule
 
 
-@pytest.mark.parametrize("flag", ["--stable-latch-within-s", "--commit-time-to-impact-s"])
-def test_a_bad_latch_value_is_refused_before_anything_starts(monkeypatch, capsys, flag):
+@pytest.mark.parametrize("flag, value", [("--stable-latch-within-s", "soon"), ("--commit-time-to-impact-s", "soon"),
+                                         ("--latency-ms", "-3"), ("--drop", "1.5"), ("--jitter-ms", "nan"),
+                                         ("--strategy", "lunge"), ("--events", "replayed")])
+def test_a_bad_value_is_refused_before_anything_starts(monkeypatch, capsys, flag, value):
     from tests.scripts.conftest import load_script
 
     evaluate = load_script("evaluate_catch")
-    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", flag, "soon"])
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", flag, value])
     with pytest.raises(SystemExit):
         evaluate.parse_args()
     assert f"argument {flag}" in capsys.readouterr().err
 
 
+def test_faults_on_the_wire_need_live_events(monkeypatch, capsys):
+    from tests.scripts.conftest import load_script
+
+    evaluate = load_script("evaluate_catch")
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--events", "rehearsed", "--drop", "0.1"])
+    with pytest.raises(SystemExit):
+        evaluate.parse_args()
+    assert "--drop and --jitter-ms need --events live" in capsys.readouterr().err
+
+
 def test_the_truth_runner_in_this_process_takes_the_same_latch_flags(monkeypatch):
+    from legged_catch.eventsim.camera import CameraConfig
     from tests.scripts.conftest import load_script
 
     evaluate = load_script("evaluate_catch")
     monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--estimator", "truth", "--stable-latch-within-s", "none"])
     args = evaluate.parse_args()
-    endpoint, runner, announce = evaluate.in_process_runner(evaluate.TRAINED_POLICY, evaluate.runner_args(args))
+    endpoint, runner, announce = evaluate.in_process_runner(evaluate.TRAINED_POLICY, evaluate.runner_args(args),
+                                                            CameraConfig())
     assert runner.target.config.stable_latch_within_s is None and runner.target.config.commit_time_to_impact_s == 0.3
+    assert runner.config.estimate_latency_s == 0.01
     assert announce == runner.estimator.announce and endpoint.runner is runner
     assert evaluate.runner_stats(runner)["dropped"] == {}

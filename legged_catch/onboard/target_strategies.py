@@ -1,0 +1,47 @@
+"""How the runner turns the frontend's estimates into the net target: a registry of named strategies.
+
+Each strategy is a setting of the target selector's switches (net_target.py), so that the command
+line (``--strategy``) and the evaluation name one choice instead of combining flags:
+
+- ``latch``: the nominal net until the latch, then the latched point until after the impact.
+- ``preview``: as ``latch``, but a settled median that may not latch yet (outside the latch window)
+  is already the target, so a slow policy starts moving earlier.
+- ``refine``: as ``preview``, and after the latch every median that settles again moves the target,
+  until the predicted impact is ``refine_until_s`` away (then it stays).
+
+docs/latch.md says what each caught in the closed loop and how the default was chosen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from legged_catch.onboard.net_target import NetTargetConfig
+
+
+@dataclass(frozen=True)
+class TargetStrategy:
+    summary: str
+    preview_before_latch: bool
+    refine_while_latched: bool
+
+    def configure(self, config: NetTargetConfig) -> NetTargetConfig:
+        """``config`` with this strategy's switches (its other settings, e.g. the latch window, kept)."""
+        return replace(config, preview_before_latch=self.preview_before_latch,
+                       refine_while_latched=self.refine_while_latched)
+
+
+TARGET_STRATEGIES: dict[str, TargetStrategy] = {
+    "latch": TargetStrategy("the nominal net until the latch, then the latched point", False, False),
+    "preview": TargetStrategy("a settled median is the target before the latch window opens", True, False),
+    "refine": TargetStrategy("preview, then each median that settles again moves the latched target until "
+                             "--refine-until-s before the impact", True, True),
+}
+
+
+def strategy_of(config: NetTargetConfig) -> str | None:
+    """The name of the strategy whose switches ``config`` has (None: a combination no strategy names)."""
+    for name, strategy in TARGET_STRATEGIES.items():
+        if strategy.configure(config) == config:
+            return name
+    return None

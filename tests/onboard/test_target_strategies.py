@@ -1,0 +1,43 @@
+"""The runner's target strategies: a registry of named switch settings, chosen on the command line."""
+
+from __future__ import annotations
+
+import pytest
+
+from legged_catch.onboard.__main__ import parse_args, runner_config
+from legged_catch.onboard.net_target import NetTargetConfig
+from legged_catch.onboard.target_strategies import TARGET_STRATEGIES, strategy_of
+
+
+@pytest.mark.parametrize("name, preview, refine", [("latch", False, False), ("preview", True, False),
+                                                   ("refine", True, True)])
+def test_each_strategy_sets_its_switches_and_keeps_the_rest(name, preview, refine):
+    base = NetTargetConfig(stable_latch_within_s=0.5, refine_until_s=0.1)
+    config = TARGET_STRATEGIES[name].configure(base)
+    assert (config.preview_before_latch, config.refine_while_latched) == (preview, refine)
+    assert config.stable_latch_within_s == 0.5 and config.refine_until_s == 0.1
+    assert strategy_of(config) == name
+
+
+def test_the_command_line_picks_a_strategy_and_defaults_to_the_configs():
+    assert parse_args(["--policy", "p.onnx"]).strategy == strategy_of(NetTargetConfig())
+    config = runner_config(parse_args(["--policy", "p.onnx", "--strategy", "refine", "--refine-until-s", "0.2",
+                                       "--estimate-latency-ms", "12.5"]))
+    assert config.target.refine_while_latched and config.target.preview_before_latch
+    assert config.target.refine_until_s == 0.2 and config.estimate_latency_s == pytest.approx(0.0125)
+    assert runner_config(parse_args(["--policy", "p.onnx", "--estimate-latency-ms", "measured"])).estimate_latency_s is None
+
+
+@pytest.mark.parametrize("argv, message", [(["--strategy", "lunge"], "invalid choice: 'lunge'"),
+                                           (["--estimate-latency-ms", "-1"], "non-negative milliseconds or 'measured'")])
+def test_bad_choices_are_one_line_errors(capsys, argv, message):
+    with pytest.raises(SystemExit):
+        parse_args(["--policy", "p.onnx", *argv])
+    assert message in capsys.readouterr().err
+
+
+def test_a_negative_refine_time_is_refused():
+    from legged_catch.onboard.net_target import NetTargetSelector
+
+    with pytest.raises(ValueError, match="refine_until_s must be a non-negative time"):
+        NetTargetSelector([0.0, 0.0, 0.5], NetTargetConfig(refine_until_s=-0.1))
