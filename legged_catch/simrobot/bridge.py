@@ -84,6 +84,8 @@ class EpisodeLog:
     latch_t_us: int | None = None
     latched_target_b: np.ndarray | None = None
     latch_T_world_base: np.ndarray | None = None  # the base pose when the latched target first took effect
+    net_target_at_crossing_b: np.ndarray | None = None  # the target in effect when the ball crossed the net plane
+    crossing_T_world_base: np.ndarray | None = None
     last_flags: TargetFlags = TargetFlags.NONE  # of the last answer: tells whether a latch is still held
     held_stance_steps: int = 0
     missed_answers: int = 0  # states delivered to the runner that it did not answer in time
@@ -152,6 +154,8 @@ class LockstepBridge:
             if distance is not None:
                 log.crossing_t_us, log.crossing_distance_m = t_us, distance
                 log.caught = distance < self.net.radius
+                log.crossing_T_world_base = T_after
+                log.net_target_at_crossing_b = log.net_targets_b[-1] if log.net_targets_b else None
 
     def _send_events(self, events: tuple[np.ndarray, ...], log: EpisodeLog) -> None:
         x, y, t, p = events

@@ -65,6 +65,7 @@ class TrialResult:
     crossing_distance_m: float | None
     first_ball_view_to_latch_ms: float | None
     latched_target_error_m: float | None  # |latched target - true impact point|, both in the base frame at the latch
+    crossing_target_error_m: float | None  # |target in effect at the crossing - true impact point| (refinement moves it)
     started_latched: bool  # the runner still held a latch from before when the ball left: not a clean throw
     rehearsal_deviation_deg: float | None  # rehearsed events: largest rotation of the base from its path before the latch
     rehearsal_deviation_m: float | None  # rehearsed events: largest shift of the base from its path before the latch
@@ -190,9 +191,11 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
     latency = (log.latch_t_us - seen_us) / 1e3 if log.latch_t_us is not None and seen_us is not None else None
     error = (None if log.latched_target_b is None
              else float(np.linalg.norm(log.latched_target_b - impact_point_in_base(thrown, log.latch_T_world_base)[0])))
+    final = (None if log.net_target_at_crossing_b is None
+             else float(np.linalg.norm(log.net_target_at_crossing_b - impact_point_in_base(thrown, log.crossing_T_world_base)[0])))
     lateral, vertical = (float(v) for v in aimed.aim_offset_in_plane)
     deviation = (None, None) if run.rehearsed_path is None else rehearsal_deviation(log, run.rehearsed_path, run.offset_s)
-    return TrialResult(aimed.speed, (lateral, vertical), log.caught, log.crossing_distance_m, latency, error,
+    return TrialResult(aimed.speed, (lateral, vertical), log.caught, log.crossing_distance_m, latency, error, final,
                        bool(settle.last_flags & TargetFlags.TARGET_LATCHED), *deviation,
                        None if run.rehearsal is None else log.replay_gap_rad, log)
 
