@@ -99,7 +99,8 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--events", choices=tuple(EVENT_MODES), default="live",
                         help="live: the camera renders each physics step's events from the poses the robot went "
                              "through; rehearsed: rendered in advance along a rehearsed wait that the robot "
-                             "retraces until the latch (the loop before issue 20, for A/B runs)")
+                             "retraces until the latch (the loop before issue 20, for A/B runs); blind: live without "
+                             "rendering, for --estimator truth or none, which ignore events (the same results, faster)")
     parser.add_argument("--latency-ms", type=_checked_by(parse_latency_ms), default="10",
                         help="the runner acts on each estimate this long after its update (robot time), or "
                              f"'{MEASURED}': after the update's measured wall time here (default 10, the paper's budget)")
@@ -125,6 +126,8 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--camera-pitch-up-deg", type=float,
                         help="pitch the event camera up by this much (default: the MJCF's mount)")
     args = parser.parse_args()
+    if args.events == "blind" and args.estimator == "frontend":
+        parser.error("--events blind renders nothing: use it with --estimator truth or none")
     if args.events == "rehearsed" and (args.drop or args.jitter_ms):
         parser.error("--drop and --jitter-ms need --events live (a rehearsal cannot be retraced over a faulty wire)")
     return args

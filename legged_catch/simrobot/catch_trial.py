@@ -16,7 +16,9 @@ The events (legged_catch.eventsim) come in one of two ways (``EVENT_MODES``):
   fades within about ten steps (``rehearsal_command_gap_rad``, bridge.py). After the latch the
   runner's answers drive, and the perception no longer steers the robot.
 
-Both modes throw the same ball at the same settled robot for a seed. The ball is ballistic (the
+- ``blind``: as live, with no events, for an estimator that ignores them (``--estimator truth``).
+
+Every mode throws the same ball at the same settled robot for a seed. The ball is ballistic (the
 eventsim throw) and does not touch the robot: a catch is its centre passing through the net ring
 (see net_ring.py).
 """
@@ -38,7 +40,7 @@ from legged_catch.eventsim.simulator import SimulationConfig, crossing_time, sim
 from legged_catch.eventsim.throw import AimedThrow, BallisticThrow, sample_throw
 from legged_catch.onboard.messages import TargetFlags
 from legged_catch.simrobot.ball_view import first_view_us
-from legged_catch.simrobot.bridge import EpisodeLog, EventSource, LockstepBridge
+from legged_catch.simrobot.bridge import EpisodeLog, EventSource, LockstepBridge, NoEvents
 from legged_catch.simrobot.robot import MujocoRobot
 
 # Paper Table I: the catch evaluation's speed bins (label, release speed range in m/s, published catch rate).
@@ -127,15 +129,20 @@ class ThrowRun:
 EventMode = Callable[[LockstepBridge, MujocoRobot, SimulationConfig, int, AimedThrow, TrialConfig], ThrowRun]
 
 
+def _flight_s(robot: MujocoRobot, sim_config: SimulationConfig, aimed: AimedThrow, config: TrialConfig) -> float:
+    """How long a live throw runs at most: to the crossing seen from the settled pose, plus the margins."""
+    crossing_s = crossing_time(aimed.throw, StaticEgoMotion(robot.T_world_base))
+    return crossing_s + sim_config.time_after_crossing_s + config.flight_margin_s
+
+
 def live_run(bridge: LockstepBridge, robot: MujocoRobot, sim_config: SimulationConfig, seed: int, aimed: AimedThrow,
              config: TrialConfig) -> ThrowRun:
     """The camera renders what it sees as the robot moves."""
-    standing_s = crossing_time(aimed.throw, StaticEgoMotion(robot.T_world_base)) + sim_config.time_after_crossing_s
     # A full frame at every physics step, where the robot reports its pose: each step's events are final when sent.
     sampling = replace(sim_config.sampling, full_frame_grid_s=robot.dt, max_interval_s=robot.dt,
                        max_background_flow_px_per_sample=config.live_background_flow_px)
     camera = LiveEventCamera(replace(sim_config, sampling=sampling), seed, aimed.throw, robot.T_world_camera)
-    return ThrowRun(LiveEvents(camera, robot.t_us), robot.data.time, standing_s + config.flight_margin_s)
+    return ThrowRun(LiveEvents(camera, robot.t_us), robot.data.time, _flight_s(robot, sim_config, aimed, config))
 
 
 def rehearsed_run(bridge: LockstepBridge, robot: MujocoRobot, sim_config: SimulationConfig, seed: int,
@@ -150,7 +157,14 @@ def rehearsed_run(bridge: LockstepBridge, robot: MujocoRobot, sim_config: Simula
                     rehearsal, ego)
 
 
-EVENT_MODES: dict[str, EventMode] = {"live": live_run, "rehearsed": rehearsed_run}
+def blind_run(bridge: LockstepBridge, robot: MujocoRobot, sim_config: SimulationConfig, seed: int, aimed: AimedThrow,
+              config: TrialConfig) -> ThrowRun:
+    """As live, with a camera that renders nothing: for an estimator that ignores events (the truth), the same
+    throw without the cost of rendering it."""
+    return ThrowRun(NoEvents(), robot.data.time, _flight_s(robot, sim_config, aimed, config))
+
+
+EVENT_MODES: dict[str, EventMode] = {"live": live_run, "rehearsed": rehearsed_run, "blind": blind_run}
 
 
 def camera_config_for(robot: MujocoRobot, base: CameraConfig = CameraConfig()) -> CameraConfig:

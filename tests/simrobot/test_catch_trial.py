@@ -59,5 +59,5 @@ def test_one_throw_end_to_end(tmp_path, events):
 
 
 def test_an_unknown_event_mode_is_refused():
-    with pytest.raises(ValueError, match=r"unknown event mode 'replayed'; known: \['live', 'rehearsed'\]"):
+    with pytest.raises(ValueError, match=r"unknown event mode 'replayed'; known: \['blind', 'live', 'rehearsed'\]"):
         run_trial(None, None, np.zeros(12), SimulationConfig(), (5.0, 8.0), seed=0, events="replayed")

@@ -77,6 +77,16 @@ def test_faults_on_the_wire_need_live_events(monkeypatch, capsys):
     assert "--drop and --jitter-ms need --events live" in capsys.readouterr().err
 
 
+def test_blind_events_are_for_estimators_that_ignore_them(monkeypatch, capsys):
+    from tests.scripts.conftest import load_script
+
+    evaluate = load_script("evaluate_catch")
+    monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--events", "blind"])
+    with pytest.raises(SystemExit):
+        evaluate.parse_args()
+    assert "use it with --estimator truth or none" in capsys.readouterr().err
+
+
 def test_the_truth_runner_in_this_process_takes_the_same_latch_flags(monkeypatch):
     from legged_catch.eventsim.camera import CameraConfig
     from tests.scripts.conftest import load_script

@@ -58,7 +58,7 @@ def test_the_truth_is_told_from_the_first_view_to_the_crossing():
     assert estimator.update(180_000).impact_point_base is None
 
 
-def test_the_shipped_policy_catches_a_slow_central_throw_when_perception_is_perfect():
+def _truth_trial(events: str):
     policy = OnnxPolicy(SHIPPED)
     metadata = policy.metadata
     robot = MujocoRobot(MJCF, metadata.joint_names, make_actuator("net", 1, metadata.num_joints, "cpu"))
@@ -68,8 +68,18 @@ def test_the_shipped_policy_catches_a_slow_central_throw_when_perception_is_perf
     runner = OnboardRunner(policy, estimator, RunnerConfig(estimate_latency_s=0.01))
     bridge = LockstepBridge(robot, InProcessEndpoint(runner), metadata.control_dt, NetRing(metadata.net_offset_b))
     result = run_trial(bridge, robot, np.asarray(metadata.default_joint_pos), config, (6.0, 7.0), seed=3,
-                       announce=estimator.announce)
+                       announce=estimator.announce, events=events)
+    return result, runner
+
+
+def test_the_shipped_policy_catches_a_slow_central_throw_when_perception_is_perfect():
+    result, runner = _truth_trial("live")
     assert result.log.missed_answers == 0 and runner.drops.total == 0 and not result.log.fell
+    assert runner.received["EventBatch"] > 0
     assert result.latched_target_error_m < 0.03  # latched the truth (the standing base sways by millimetres)
     assert result.rehearsal_deviation_deg is None  # live events: nothing rehearsed
     assert result.caught, f"crossed {result.crossing_distance_m:.3f} m from the net centre"
+    # The truth ignores events: without rendering them the throw runs exactly the same.
+    blind, blind_runner = _truth_trial("blind")
+    assert blind_runner.received["EventBatch"] == 0
+    assert blind.crossing_distance_m == result.crossing_distance_m and blind.log.latch_t_us == result.log.latch_t_us
