@@ -58,6 +58,11 @@ AIM_REGIONS = {"disk": ThrowConfig(), "lateral": ThrowConfig(vertical_max=0.15)}
 BOTH_AIMS = "both"
 # Answers lost on a faulty wire need no wait; one that does not come in this long (wall clock) is missed.
 ANSWER_TIMEOUT_S = 5.0
+# The runner's wall-clock watchdog (its stance after --state-timeout-s without a state) is for a robot in real time.
+# The lock-step sim robot is silent for longer whenever it renders (about 0.2 s of wall time per control step while
+# the robot lunges); the stance the watchdog then sends is stale and not applied, but the runner would forget its
+# previous action for the next policy step. Stale input in robot time still gives the stance (the odometry check).
+LOCKSTEP_STATE_TIMEOUT_S = 3600.0
 
 
 def _checked_by(parser):
@@ -297,7 +302,8 @@ def main() -> int:
         else:
             endpoint = stack.enter_context(UdpEndpoint(UdpAddress("127.0.0.1", 0)))
             runner = stack.enter_context(RunnerProcess(policy_path, endpoint.address,
-                                                       ("--estimator", args.estimator, *runner_flags)))
+                                                       ("--estimator", args.estimator, *runner_flags,
+                                                        "--state-timeout-s", str(LOCKSTEP_STATE_TIMEOUT_S))))
             endpoint.peer, announce = runner.address, None
         bridge = LockstepBridge(robot, endpoint, metadata.control_dt, NetRing(metadata.net_offset_b),
                                 BridgeConfig(answer_timeout_s=ANSWER_TIMEOUT_S, faults=faults))
