@@ -95,6 +95,10 @@ def parse_args() -> argparse.Namespace:
                         help="policy used while the trained one is missing: a linear body-shift controller "
                              "(legged_catch.simrobot.reach_policy) or zero actions")
     parser.add_argument("--throws-per-bin", type=int, default=3)
+    parser.add_argument("--bins", nargs="+", choices=[label for label, _, _ in SPEED_BINS],
+                        default=[label for label, _, _ in SPEED_BINS],
+                        help="speed bins to run (default all; a bin's throws are the same whichever others run, "
+                             "so a long run can be split over processes)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the per-bin results here")
     parser.add_argument("--aim", choices=(*AIM_REGIONS, BOTH_AIMS), default="disk",
@@ -232,6 +236,8 @@ def run_aim(aim: str, args: argparse.Namespace, bridge: LockstepBridge, robot: M
     sim_config = SimulationConfig(camera=camera, throw=AIM_REGIONS[aim])
     bins = []
     for b, (label, speed_range, paper) in enumerate(SPEED_BINS):
+        if label not in args.bins:
+            continue
         results = []
         for i in range(args.throws_per_bin):
             seed = args.seed * 10_000 + b * 1000 + i

@@ -1,7 +1,8 @@
 """One UDP socket that sends encoded messages to a fixed peer and receives whole datagrams.
 
 UDP suits the robot link: a late state is worth less than the next one, so nothing is resent;
-losses and reordering are the receiver's business (the runner drops and logs them).
+losses and reordering are the receiver's business (the runner drops and logs them). ``WireFaults``
+describes a lossy, jittery link, which the simulated robot's bridge plays in both directions.
 """
 
 from __future__ import annotations

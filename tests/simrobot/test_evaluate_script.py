@@ -23,7 +23,7 @@ def test_help_names_the_issue_flags():
     result = _run("--help")
     assert result.returncode == 0
     for flag in ("--throws-per-bin", "--seed", "--json", "--policy", "--events", "--latency-ms", "--strategy", "--drop",
-                 "--jitter-ms"):
+                 "--jitter-ms", "--bins"):
         assert flag in result.stdout
 
 
@@ -56,7 +56,7 @@ def test_latch_flags_reach_the_runner_command_line(monkeypatch):
 
 @pytest.mark.parametrize("flag, value", [("--stable-latch-within-s", "soon"), ("--commit-time-to-impact-s", "soon"),
                                          ("--latency-ms", "-3"), ("--drop", "1.5"), ("--jitter-ms", "nan"),
-                                         ("--strategy", "lunge"), ("--events", "replayed")])
+                                         ("--strategy", "lunge"), ("--events", "replayed"), ("--bins", "<20")])
 def test_a_bad_value_is_refused_before_anything_starts(monkeypatch, capsys, flag, value):
     from tests.scripts.conftest import load_script
 
