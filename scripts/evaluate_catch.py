@@ -114,11 +114,11 @@ def parse_args() -> argparse.Namespace:
                         help="the runner acts on each estimate this long after its update (robot time), or "
                              f"'{MEASURED}': after the update's measured wall time here (default 10, the paper's budget)")
     parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=None,
-                        help="the runner's target strategy (default: the runner's; docs/latch.md)")
+                        help="the runner's target strategy (default: the runner's; docs/onboard.md)")
     parser.add_argument("--refine-until-s", type=float, default=None,
                         help="the runner's --refine-until-s for --strategy refine (default: the runner's)")
     parser.add_argument("--stable-latch-within-s", type=_checked_by(parse_optional_seconds), default=None,
-                        help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/latch.md)")
+                        help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/onboard.md)")
     parser.add_argument("--commit-time-to-impact-s", type=float, default=None,
                         help="the runner's latest latch before the predicted impact, seconds (default: the runner's)")
     parser.add_argument("--drop", type=_bounded(0.0, 1.0, "a share of datagrams in [0, 1]"), default=0.0,

@@ -8,8 +8,8 @@ Each world stands holding a target on its net for --settle seconds; then the tar
 offset (base frame: --lateral to the left and to the right, --height up) and is held for --hold
 seconds. Prints, per offset, the mean net-to-target distance 0.25 / 0.4 / 0.5 / 1 s after the jump,
 the share of worlds whose net is within the ring's 0.15 m radius by then, and the median time it
-took. A thrown ball leaves the runner's latch about 0.3-0.4 s before its impact (docs/latch.md),
-so the 0.4 s columns say which throws the policy can catch at best. Noise and randomisation stay
+took. A thrown ball leaves the runner's latch about 0.3-0.4 s before its impact
+(docs/experiments/latch.md), so the 0.4 s columns say which throws the policy can catch at best. Noise and randomisation stay
 on as in training; pushes are off.
 """
 

@@ -49,7 +49,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="latch the last plausible estimate at the latest when its impact is this near, settled or not")
     parser.add_argument("--stable-latch-within-s", type=parse_optional_seconds, default=NetTargetConfig.stable_latch_within_s,
                         help="a settled median latches only once the impact is predicted this near ('none': at any "
-                             "time, the rule before docs/latch.md)")
+                             "time; docs/onboard.md, Net target strategies)")
     parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=strategy_of(NetTargetConfig()),
                         help="how estimates become the net target: "
                              + "; ".join(f"{name}: {s.summary}" for name, s in TARGET_STRATEGIES.items()))

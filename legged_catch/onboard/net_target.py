@@ -18,7 +18,7 @@ or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can
 With ``refine_while_latched`` a median that has settled again on a newer estimate moves the latched
 point, until the predicted impact is less than ``refine_until_s`` away. With ``preview_before_latch``
 a settled median still outside the window is the target already. Which of these a runner uses is
-its strategy (target_strategies.py); docs/latch.md says how the default was chosen.
+its strategy (target_strategies.py); docs/experiments/latch.md says how the default was chosen.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class NetTargetConfig:
     refine_while_latched: bool = False  # True: a median that settles again moves the latched point...
     refine_until_s: float = 0.15  # ...until the predicted impact is less than this away (then it stays)
     # A settled median latches only once the impact is this near (None: at any time, the rule before
-    # docs/latch.md); the commit above still latches later. Chosen on recorded throws (docs/latch.md).
+    # the window); the commit above still latches later. Chosen on recorded throws (docs/experiments/latch.md).
     stable_latch_within_s: float | None = 0.4
     # True: a settled median that is not yet latched (outside the window above) is already the target,
     # following the median until the latch: a slow policy starts moving earlier.

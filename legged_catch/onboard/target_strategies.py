@@ -9,7 +9,7 @@ line (``--strategy``) and the evaluation name one choice instead of combining fl
 - ``refine``: as ``preview``, and after the latch every median that settles again moves the target,
   until the predicted impact is ``refine_until_s`` away (then it stays).
 
-docs/latch.md says what each caught in the closed loop and how the default was chosen.
+docs/experiments/latch.md says what each caught in the closed loop and how the default was chosen.
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """How fast the net gets to a target that jumps by a given offset: the reach that a catch needs.
 
 A latched impact point is a step of the target, and a thrown ball leaves a few tenths of a second
-between the latch and the impact (the runner latches within 0.4 s of it, docs/latch.md). Every world
-first holds a target on its own net, then the target jumps by one of the given base-frame offsets
-and stays there (no resampling). The net-to-target distance is recorded at each control step.
+between the latch and the impact (the runner latches within 0.4 s of it, docs/experiments/latch.md).
+Every world first holds a target on its own net, then the target jumps by one of the given base-frame
+offsets and stays there (no resampling). The net-to-target distance is recorded at each control step.
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ class AnymalCCatchCfg(LeggedRobotCfg):
         # the spawn height, and those over 0.15 m above it were missed by 13 cm (docs/experiments/training.md).
         height_band = None
         # A new target is announced as an impact this far ahead, to policies that observe "time_to_impact"
-        # (the runner latches a settled estimate within 0.4 s of the impact, docs/latch.md).
+        # (the runner latches a settled estimate within 0.4 s of the impact, docs/experiments/latch.md).
         announced_time_to_impact_s = 0.4
 
     class observations(LeggedRobotCfg.observations):
