@@ -30,7 +30,7 @@ class AcceptanceConfig:
     max_time_to_impact_s: float = 2.0  # from the throw's first detection; must also be positive
     # Early publication: a gravity refit with fewer or closer inliers is published when its own
     # covariance puts the impact point within early_max_impact_sigma_m (std, m). 0: off.
-    # 0.1 m: chosen on 7 fast throws, judged on 9 others (docs/perception.md).
+    # 0.1 m: chosen on 7 fast throws, judged on 9 others (docs/experiments/perception.md).
     early_min_inliers: int = 3
     early_min_span_s: float = 0.01
     early_max_impact_sigma_m: float = 0.1

@@ -6,7 +6,7 @@ size-based range of a slow lob is a few per cent off, mostly too far, with the s
 many windows, while its bearing is good to about a pixel. The refit therefore minimises the
 robust reprojection error of the RANSAC inliers (normalised image coordinates in each
 detection's camera) plus their size-based ranges, trusted loosely and one-sidedly, with a
-shared range bias as a seventh unknown under a weak prior. Measured (docs/perception.md): on a
+shared range bias as a seventh unknown under a weak prior. Measured (docs/experiments/perception.md): on a
 synthetic lob whose ranges are all 8 % off the impact comes out right although most of that
 bias is kept (an arc that matches the bearings crosses the catching plane, near the camera,
 close to the true crossing), and on the simulated throws holding the bias at zero changes
@@ -33,7 +33,7 @@ class BallisticFitConfig:
     their sign over many windows; ``depth_bias_sigma``), estimated as a seventh unknown, plus
     independent noise per detection: ``depth_noise_sigma`` (measured MAD 2.8 %, about 4 % std)
     for ranges that read closer than the fit and ``depth_far_sigma`` for those that read
-    farther, since a fragment of the ball reads too small, hence too far (docs/perception.md).
+    farther, since a fragment of the ball reads too small, hence too far (docs/experiments/perception.md).
     """
 
     enabled: bool = True

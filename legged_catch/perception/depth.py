@@ -2,7 +2,7 @@
 
 The paper's public code takes Z = f * W_metric / W with W the longer side of the rotated
 rectangle. That reads the ball too close in two ways, measured on the simulated throws
-(docs/perception.md): off the optical axis a sphere images as an ellipse stretched radially by
+(docs/experiments/perception.md): off the optical axis a sphere images as an ellipse stretched radially by
 1 / cos(angle) (the long side read +4 % to +5 % at 20-30 deg, where the balls of a lob pass),
 and in the first windows after release the mask holds the ball's sweep, so the long side
 includes the motion extent (+8 % to +29 % on one lob). The default estimator therefore measures the ball on the view sphere,
@@ -42,7 +42,7 @@ class DepthConfig:
     # midway across the motion.
     centre: Literal["box", "leading_edge"] = "leading_edge"
     # Smaller boxes are too noisy. Reference code: 16 px (the ball at 3.7 m with its lens); 12 px
-    # (4.9 m) lets the early gate (acceptance.py) publish fast throws sooner (docs/perception.md).
+    # (4.9 m) lets the early gate (acceptance.py) publish fast throws sooner (docs/experiments/perception.md).
     min_size_px: float = 12.0
     border_px: float = 2.0  # boxes touching the image border show a cut ball
 

@@ -39,7 +39,7 @@ class RansacConfig:
     # Paper: 5 (a depth gate of 0.25 m * sqrt(5) = 0.56 m). With the unbiased across-motion size
     # (DepthConfig) the depth noise is about 4.6 % (0.12 m at 2.5 m), and what remains beyond it
     # is one-sided: a segmentation that lost part of the ball reads it too far. A gate of
-    # 0.25 m * sqrt(2) = 0.35 m (3 sigma at 2.5 m) drops those; docs/perception.md has the numbers.
+    # 0.25 m * sqrt(2) = 0.35 m (3 sigma at 2.5 m) drops those; docs/experiments/perception.md has the numbers.
     sigma_z2: float = 2.0
     confidence: float = 0.99
     max_iterations: int = 100

@@ -1,6 +1,6 @@
 """Today's frontend against the recorded output of the frontend before issue 21 (reference_runs.py).
 
-Tolerances (stated in docs/perception.md): the incremental timestamp image rounds each event
+Tolerances (stated in docs/experiments/perception.md): the incremental timestamp image rounds each event
 to a pixel of an anchor frame instead of the window's end camera, so the ball's mask differs
 by a pixel here and there; at 12 px across (the half-VGA test camera) one pixel of size is 8 %
 of the range, 0.2 m at 2.5 m. So: at least 80 % of the updates that found the ball in either

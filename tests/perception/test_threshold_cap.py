@@ -1,7 +1,7 @@
 """The rho threshold follows the reference below theta_max and stops growing there.
 
-(Its effect on detection is measured on simulated throws, docs/perception.md: the 12 px ball of
-the test scenes is not found above about 0.3 rad/s with or without the cap.)"""
+(Its effect on detection is measured on simulated throws, docs/experiments/perception.md: the 12 px
+ball of the test scenes is not found above about 0.3 rad/s with or without the cap.)"""
 
 import numpy as np
 import pytest
