@@ -77,6 +77,14 @@ def _raise_time_budget_reached(signum, frame):
     raise TimeBudgetReached
 
 
+def flush_logs(runner: Runner) -> None:
+    """Write out the events of the last iterations: rsl-rl's ``stop_logging_writer`` stops only its
+    W&B / Neptune writers, while TensorBoard's ``SummaryWriter`` keeps up to 10 events or 120 s queued."""
+    writer = runner.logger.writer
+    if writer is not None and hasattr(writer, "flush"):
+        writer.flush()
+
+
 def train(args: argparse.Namespace) -> Runner:
     """Build env and runner from ``args``, learn, and return the runner (checkpoints on rank 0)."""
     group = ProcessGroup.from_env()
@@ -133,13 +141,14 @@ def train(args: argparse.Namespace) -> Runner:
         if log_dir:
             path = log_dir / f"model_{runner.current_learning_iteration}.pt"
             runner.save(str(path))
-            runner.logger.stop_logging_writer()  # flush the TensorBoard events of the last iterations
+            runner.logger.stop_logging_writer()
             why = "time budget reached" if isinstance(stop, TimeBudgetReached) else "interrupted"
             print(f"\n[train] {why} after {time.time() - t1:.1f} s of training: saved {path}")
         if isinstance(stop, KeyboardInterrupt):
             raise
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
+        flush_logs(runner)
     if group.is_main:
         print(f"[train] done: iteration {runner.current_learning_iteration} after {time.time() - t1:.1f} s of training; "
               f"sim health {env.unhealthy_counts}")
