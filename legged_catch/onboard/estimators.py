@@ -36,14 +36,23 @@ class EstimatorUnavailable(RuntimeError):
     """The requested estimator cannot be built on this install."""
 
 
-def make_frontend(camera=None, ball_diameter_m: float = 0.10):
-    """The event frontend for ``camera`` (a CameraModel; default: the paper's DVXplorer calibration)."""
+def make_frontend(camera=None, ball_diameter_m: float = 0.10, noise_filter_support: int = 0):
+    """The event frontend for ``camera`` (a CameraModel; default: the paper's DVXplorer calibration);
+    ``noise_filter_support`` > 0 drops events with fewer neighbours (perception/noise.py)."""
     try:
         from legged_catch.perception import CameraModel, Frontend, FrontendConfig
+        from legged_catch.perception.noise import NoiseFilterConfig
     except ImportError as err:
         raise EstimatorUnavailable(f"the event frontend (legged_catch.perception.Frontend) is not available: {err}") from None
-    return Frontend(FrontendConfig(camera=camera or CameraModel.dvxplorer_reference(), ball_diameter=ball_diameter_m))
+    return Frontend(FrontendConfig(camera=camera or CameraModel.dvxplorer_reference(), ball_diameter=ball_diameter_m,
+                                   noise_filter=NoiseFilterConfig(min_support=noise_filter_support)))
 
 
-# Name -> factory of the estimator for a camera (a CameraModel, or None for the reference DVXplorer).
-ESTIMATORS = {"frontend": make_frontend, "none": lambda camera=None: NullEstimator()}
+def make_null_estimator(camera=None, **_) -> NullEstimator:
+    """No estimator: the frontend's settings do not apply."""
+    return NullEstimator()
+
+
+# Name -> factory of the estimator for a camera (a CameraModel, or None for the reference DVXplorer)
+# and the frontend's keyword settings.
+ESTIMATORS = {"frontend": make_frontend, "none": make_null_estimator}

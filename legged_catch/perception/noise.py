@@ -25,10 +25,14 @@ class NoiseFilterConfig:
     """``min_support`` events in the 8 neighbouring pixels of the window keep an event (0: off).
 
     At 300 kev/s of uniform noise a 35 ms window holds 0.27 noise events per 8 pixels: 3 % of
-    the noise events find 2 of them by chance, while an edge's pixels have many.
+    the noise events find 2 of them by chance, while an edge's pixels have many. Off by default:
+    the frontend already copes with the simulated DVXplorer noise (150 kev/s: 16 / 16 throws with
+    and without), while the filter thins the far, few-pixel ball and so worsened the latched
+    targets of the live closed loop (28 -> 22 of 30 throws within 0.15 m,
+    docs/experiments/closed_loop.md). 2 is the setting for a camera with many hot pixels.
     """
 
-    min_support: int = 2
+    min_support: int = 0
 
     def __post_init__(self) -> None:
         if self.min_support < 0:

@@ -34,7 +34,7 @@ def test_filter_drops_noise_and_keeps_edges(rotating_background):
     x, y, t, p = (np.concatenate([getattr(edges, f), getattr(noise, f)]) for f in ("x", "y", "t_us", "p"))
     order = np.argsort(t, kind="stable")
     x, y, t, p = x[order], y[order], t[order], p[order]
-    imager = TimestampImager(TEST_CAMERA, noise_filter=NoiseFilterConfig())
+    imager = TimestampImager(TEST_CAMERA, noise_filter=NoiseFilterConfig(min_support=2))
     rate = constant_rate(np.asarray(scene.gyro_rad_s), 0)
     for start in range(0, 50_000, 5_000):  # 5 ms steps, as the frontend adds them
         step = (t > start) & (t <= start + 5_000)
@@ -60,7 +60,7 @@ def _truth():
 
 def test_noisy_throw_is_estimated_with_the_filter(noisy_throw):
     scene, events = noisy_throw
-    estimates = feed(Frontend(test_frontend_config()), scene, events)
+    estimates = feed(Frontend(test_frontend_config(noise_filter=NoiseFilterConfig(min_support=2))), scene, events)
     final = estimates[max(estimates)]
     assert final.impact_point_base is not None
     assert np.linalg.norm(final.impact_point_base - _truth()) < 0.15

@@ -1,0 +1,11 @@
+"""The estimators the runner's command line picks, with the frontend's settings."""
+
+from legged_catch.onboard.estimators import ESTIMATORS, NullEstimator
+from legged_catch.perception import Frontend
+
+
+def test_the_noise_filter_is_off_by_default_and_set_by_the_runner():
+    assert ESTIMATORS["frontend"](None).config.noise_filter.min_support == 0
+    frontend = ESTIMATORS["frontend"](None, noise_filter_support=2)
+    assert isinstance(frontend, Frontend) and frontend.config.noise_filter.min_support == 2
+    assert isinstance(ESTIMATORS["none"](None, noise_filter_support=2), NullEstimator)
