@@ -29,6 +29,7 @@ from legged_catch.perception.acceptance import AcceptanceConfig
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
+from legged_catch.perception.noise import NoiseFilterConfig
 from legged_catch.perception.trajectory import RansacConfig
 
 MIN_SPEED = 5.0
@@ -70,6 +71,7 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--early-max-impact-sigma-m", type=float, default=AcceptanceConfig.early_max_impact_sigma_m, help="publish a refit with fewer inliers when its impact std is this small (0: off)")
     gates.add_argument("--early-min-inliers", type=int, default=AcceptanceConfig.early_min_inliers, help="inliers an early fit needs")
     gates.add_argument("--early-min-span-s", type=float, default=AcceptanceConfig.early_min_span_s, help="time an early fit's inliers span")
+    gates.add_argument("--noise-filter-support", type=int, default=NoiseFilterConfig.min_support, help="drop events with fewer events in their 8 neighbouring pixels (0: off; perception/noise.py)")
     gates.add_argument("--min-size-px", type=float, default=DepthConfig.min_size_px, help="smallest ball box (pixels at the reference focal length)")
     parser.add_argument("--lead-speed-min", type=float, default=10.0, help="report the lead of the first usable estimate over throws at least this fast, m/s")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
@@ -186,7 +188,8 @@ def main() -> None:
     for indices, recording in tqdm(source, total=total, desc="throws", unit="throw"):
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
-        frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px)
+        frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px,
+                                NoiseFilterConfig(min_support=args.noise_filter_support))
         result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:
