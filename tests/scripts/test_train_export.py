@@ -79,9 +79,8 @@ def test_time_budget_stops_training_and_saves_a_checkpoint(tmp_path, capsys):
     # Stopped by the clock, not by the iteration count (on a loaded machine the first iteration may
     # already use up the 3 s budget, so iteration 0 is a valid stop too).
     assert 0 <= last["iter"] < 1000
-    # The events of the last iterations were flushed (every iteration logs its losses; none if stopped in the first).
-    losses = load_run_scalars(run).get("Loss/value_function")
-    assert losses[0][-1] >= last["iter"] - 1 if losses else last["iter"] == 0
+    # The events of the last iterations were flushed: every iteration before the stopped one logged its losses.
+    assert iterations_trained(load_run_scalars(run)) >= last["iter"]
 
 
 def test_time_budget_must_be_positive(capsys):
