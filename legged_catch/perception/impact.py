@@ -14,16 +14,20 @@ import numpy as np
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, Trajectory
 
 
+def _in_base(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """p0, v0 and gravity in the base frame, and the catching plane's normal ``e_y x g`` there."""
+    R_wb, t_wb = T_world_base[:3, :3], T_world_base[:3, 3]
+    gravity = R_wb.T @ np.asarray(gravity_world, dtype=float)
+    normal = np.array([gravity[2], 0.0, -gravity[0]])  # (0, 1, 0) x g
+    return R_wb.T @ (trajectory.p0 - t_wb), R_wb.T @ trajectory.v0, gravity, normal
+
+
 def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2) -> tuple[np.ndarray, float] | None:
     """Impact point in the base frame and the impact time in seconds after ``trajectory.t0_us``.
 
     None when the ball moves parallel to the plane (no crossing).
     """
-    R_wb, t_wb = T_world_base[:3, :3], T_world_base[:3, 3]
-    p0 = R_wb.T @ (trajectory.p0 - t_wb)
-    v0 = R_wb.T @ trajectory.v0
-    gravity = R_wb.T @ np.asarray(gravity_world, dtype=float)
-    normal = np.cross([0.0, 1.0, 0.0], gravity)
+    p0, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
     approach = float(normal @ v0)
     if abs(approach) < 1e-9 * max(1.0, float(np.linalg.norm(normal) * np.linalg.norm(v0))):
         return None
@@ -31,22 +35,23 @@ def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world
     return p0 + v0 * t_imp + 0.5 * gravity * t_imp**2, t_imp
 
 
-def impact_sigma_m(trajectory: Trajectory, covariance: np.ndarray, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2, step: float = 1e-4) -> float | None:
+def impact_sigma_m(trajectory: Trajectory, covariance: np.ndarray, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2) -> float | None:
     """Standard deviation (m, root of the covariance's trace) of the impact point of a
     trajectory whose (p0, v0) has the (6, 6) ``covariance``; None without a crossing.
 
-    The impact point is smooth in (p0, v0) near a crossing, so central differences (12
-    evaluations of the closed form) linearise it."""
-    columns = []
-    for k in range(6):
-        offset = np.zeros(6)
-        offset[k] = step
-        ends = [impact_point(Trajectory(trajectory.p0 + sign * offset[:3], trajectory.v0 + sign * offset[3:], trajectory.t0_us), T_world_base, gravity_world)
-                for sign in (1.0, -1.0)]
-        if ends[0] is None or ends[1] is None:
-            return None
-        columns.append((ends[0][0] - ends[1][0]) / (2.0 * step))
-    jacobian = np.column_stack(columns)
+    Linearised with the closed form's Jacobian: with ``t = -(n.p) / (n.v)`` and the impact
+    ``x = p + v t + g t^2 / 2``, ``dx = dp + t dv + (v + g t) dt`` and
+    ``dt = -(n.dp + t n.dv) / (n.v)`` (base frame; the world's ``dp0, dv0`` turn by R_wb^T)."""
+    hit = impact_point(trajectory, T_world_base, gravity_world)
+    if hit is None:
+        return None
+    _, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
+    t_imp = hit[1]
+    dt_dp = -normal / float(normal @ v0)
+    velocity = v0 + gravity * t_imp
+    d_position = np.eye(3) + np.outer(velocity, dt_dp)
+    R_bw = T_world_base[:3, :3].T
+    jacobian = np.hstack([d_position @ R_bw, t_imp * d_position @ R_bw])
     return float(np.sqrt(max(0.0, np.trace(jacobian @ covariance @ jacobian.T))))
 
 

@@ -85,3 +85,21 @@ def test_impact_sigma_follows_the_velocity_covariance():
     covariance[4, 4] = 1.0
     assert impact_sigma_m(trajectory, covariance, np.eye(4)) == pytest.approx(0.2, rel=1e-4)
     assert impact_sigma_m(Trajectory(np.zeros(3), np.array([0.0, 1.0, 0.0]), 0), covariance, np.eye(4)) is None
+
+
+def test_impact_sigma_matches_finite_differences_on_a_turned_base():
+    # The closed-form Jacobian against central differences of impact_point, with a tilted,
+    # yawed base (gravity not along base z) and a full covariance.
+    trajectory = Trajectory(np.array([3.0, 0.4, 1.2]), np.array([-8.0, 0.7, 3.0]), 0)
+    base = _pose([0.05, -0.1, 0.6], [0.3, -0.2, 0.5])
+    root = np.random.default_rng(3).normal(size=(6, 6)) * 0.05
+    covariance = root @ root.T
+    columns = []
+    for k in range(6):
+        offset = np.zeros(6)
+        offset[k] = 1e-5
+        ends = [impact_point(Trajectory(trajectory.p0 + s * offset[:3], trajectory.v0 + s * offset[3:], 0), base)[0] for s in (1.0, -1.0)]
+        columns.append((ends[0] - ends[1]) / 2e-5)
+    jacobian = np.column_stack(columns)
+    expected = np.sqrt(np.trace(jacobian @ covariance @ jacobian.T))
+    assert impact_sigma_m(trajectory, covariance, base) == pytest.approx(expected, rel=1e-6)
