@@ -110,43 +110,52 @@ def fit_ballistic(
     if not (observed[:, 2] > 0).all():
         return None
     image_xy = observed[:, :2] / observed[:, 2:]
-    log_range = np.log(np.linalg.norm(observed, axis=1))
+    log_range = 0.5 * np.log(np.einsum("ni,ni->n", observed, observed))
     gravity_term = 0.5 * np.asarray(gravity, dtype=float) * tau[:, None] ** 2 - positions
+    to_camera = np.ascontiguousarray(rotations.transpose(0, 2, 1))  # R^T: dq/dp0
     n = tau.size
     bearing_weight = focal_px / config.bearing_sigma_px
     bias_weight = 1.0 / config.depth_bias_sigma
+    times = np.concatenate([np.repeat(tau, 2), tau])[:, None]
+    last = {}  # scipy asks for the Jacobian at the point whose residuals it just took: share the work
 
-    def noise_weights(params: np.ndarray, q: np.ndarray) -> np.ndarray:
-        reads_far = np.log(np.linalg.norm(q, axis=1)) + params[6] < log_range
-        return np.where(reads_far, 1.0 / config.depth_far_sigma, 1.0 / config.depth_noise_sigma)
-
-    def camera_frame(params: np.ndarray) -> np.ndarray:
-        relative = params[:3] + params[3:6] * tau[:, None] + gravity_term
-        return np.einsum("nji,nj->ni", rotations, relative)
+    def evaluate(params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Camera-frame ball positions q, log ranges and the range weights (one-sided noise) at ``params``."""
+        if last.get("params") is None or not np.array_equal(last["params"], params):
+            relative = params[:3] + params[3:6] * tau[:, None] + gravity_term
+            q = np.matmul(to_camera, relative[:, :, None])[:, :, 0]
+            log_q = 0.5 * np.log(np.einsum("ni,ni->n", q, q))
+            weights = np.where(log_q + params[6] < log_range, 1.0 / config.depth_far_sigma, 1.0 / config.depth_noise_sigma)
+            last.update(params=params.copy(), state=(q, log_q, weights))
+        return last["state"]
 
     def residuals(params: np.ndarray) -> np.ndarray:
-        q = camera_frame(params)
-        bearing = (q[:, :2] / q[:, 2:] - image_xy) * bearing_weight
-        depth = (np.log(np.linalg.norm(q, axis=1)) + params[6] - log_range) * noise_weights(params, q)
-        return np.concatenate([bearing.ravel(), depth, [params[6] * bias_weight]])
-
-    times = np.concatenate([np.repeat(tau, 2), tau])[:, None]
+        q, log_q, weights = evaluate(params)
+        out = np.empty(3 * n + 1)
+        out[: 2 * n] = ((q[:, :2] / q[:, 2:] - image_xy) * bearing_weight).ravel()
+        out[2 * n : 3 * n] = (log_q + params[6] - log_range) * weights
+        out[3 * n] = params[6] * bias_weight
+        return out
 
     def jacobian(params: np.ndarray) -> np.ndarray:
-        q = camera_frame(params)
-        z = q[:, 2:]
+        q, _, weights = evaluate(params)
+        inverse_z = 1.0 / q[:, 2]
         # d(q_xy / q_z)/dq and d(log |q|)/dq, then dq/dp0 = R^T and dq/dv0 = tau R^T.
-        d_image = np.concatenate([np.eye(2)[None] / z[:, :, None], -(q[:, :2] / z**2)[:, :, None]], axis=2)
-        d_bearing = np.einsum("nij,nkj->nik", d_image, rotations) * bearing_weight
-        noise_weight = noise_weights(params, q)
-        d_depth = np.einsum("ni,nki->nk", q / np.sum(q * q, axis=1, keepdims=True), rotations) * noise_weight[:, None]
-        bias_column = np.concatenate([np.zeros(2 * n), noise_weight, [bias_weight]])[:, None]
-        per_p0 = np.concatenate([d_bearing.reshape(2 * n, 3), d_depth])
-        return np.hstack([np.vstack([np.hstack([per_p0, per_p0 * times]), np.zeros((1, 6))]), bias_column])
+        d_image = np.zeros((n, 2, 3))
+        d_image[:, 0, 0] = d_image[:, 1, 1] = inverse_z
+        d_image[:, :, 2] = -q[:, :2] * (inverse_z * inverse_z)[:, None]
+        out = np.zeros((3 * n + 1, 7))
+        out[: 2 * n, :3] = np.matmul(d_image, to_camera).reshape(2 * n, 3) * bearing_weight
+        d_log = q / np.einsum("ni,ni->n", q, q)[:, None]
+        out[2 * n : 3 * n, :3] = np.matmul(d_log[:, None, :], to_camera)[:, 0] * weights[:, None]
+        out[: 3 * n, 3:6] = out[: 3 * n, :3] * times
+        out[2 * n : 3 * n, 6] = weights
+        out[3 * n, 6] = bias_weight
+        return out
 
     start = np.append(start, 0.0)  # no size bias
     result = least_squares(residuals, start, jac=jacobian, loss=config.loss, f_scale=config.loss_scale, max_nfev=config.max_evaluations, x_scale="jac")
-    if result.status < 0 or not np.isfinite(result.x).all() or not (camera_frame(result.x)[:, 2] > 0).all():
+    if result.status < 0 or not np.isfinite(result.x).all() or not (evaluate(result.x)[0][:, 2] > 0).all():
         return None
     # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
     covariance = np.linalg.pinv(result.jac.T @ result.jac)[:6, :6]
