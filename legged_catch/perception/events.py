@@ -83,7 +83,7 @@ def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int
         _check_range("x", xs, width)
         _check_range("y", ys, height)
     if n > 1:
-        backwards = np.diff(ts) < 0
+        backwards = ts[1:] < ts[:-1]
         if backwards.any():
             first = int(np.argmax(backwards))
             raise EventInputError(f"timestamps go backwards at index {first + 1}: {ts[first]} -> {ts[first + 1]} us")
@@ -94,14 +94,16 @@ def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int
 
 def _signed_polarity(p: np.ndarray) -> np.ndarray:
     """p as int8 in {-1, +1}; {0, 1} maps 0 to -1."""
-    if p.dtype == bool or p.size == 0:
-        return np.where(p, 1, -1).astype(np.int8)
-    low, high = p.min(), p.max()
-    binary = low >= 0 and high <= 1
-    signed = low >= -1 and high <= 1 and not np.any(p == 0)
-    if not (binary or signed) or (p.dtype.kind == "f" and not np.all(np.abs(p) == np.round(np.abs(p)))):
-        raise EventInputError(f"polarity must be in {{0, 1}} or {{-1, 1}}, got values in [{low}, {high}]")
-    return np.where(p > 0, 1, -1).astype(np.int8)
+    if p.dtype != bool and p.size:
+        low, high = p.min(), p.max()
+        binary = low >= 0 and high <= 1
+        signed = low >= -1 and high <= 1 and (binary or not np.any(p == 0))
+        if not (binary or signed) or (p.dtype.kind == "f" and not np.all(np.abs(p) == np.round(np.abs(p)))):
+            raise EventInputError(f"polarity must be in {{0, 1}} or {{-1, 1}}, got values in [{low}, {high}]")
+    positive = np.greater(p, 0).view(np.int8)  # 0 / 1; 2 x - 1 in int8 (np.where is 30x slower here)
+    signed_p = positive + positive
+    signed_p -= 1
+    return signed_p
 
 
 @dataclass(frozen=True)

@@ -91,15 +91,18 @@ class _Batch:
     """Events added together: their rotation is the batch's at its mid time, corrected to first
     order by the batch's mean rate for each event's offset from that time."""
 
-    sensor_pixel: np.ndarray  # (N,) int32 flat sensor pixel, for re-anchoring
+    sensor_pixel: np.ndarray  # (N,) intp flat sensor pixel, for re-anchoring
     t_us: np.ndarray  # (N,) int64
     t_mid_us: int
     angle: np.ndarray  # (3,) cumulative rotation vector at t_mid_us
     rate: np.ndarray  # (3,) mean angular rate over the batch (rad/s)
-    canvas_pixel: np.ndarray  # (N,) intp flat anchor-canvas pixel (the extra bin: outside)
+    # In the current anchor's frame (set by TimestampImager._place): flat canvas pixel (intp; the
+    # extra bin: outside) and float32 seconds since the anchor, kept to be subtracted on expiry.
+    canvas_pixel: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.intp))
+    seconds: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.float32))
 
     def part(self, keep: np.ndarray | slice) -> "_Batch":
-        return _Batch(self.sensor_pixel[keep], self.t_us[keep], self.t_mid_us, self.angle, self.rate, self.canvas_pixel[keep])
+        return _Batch(self.sensor_pixel[keep], self.t_us[keep], self.t_mid_us, self.angle, self.rate, self.canvas_pixel[keep], self.seconds[keep])
 
 
 class TimestampImager:
@@ -149,11 +152,11 @@ class TimestampImager:
             self._set_anchor(int(t[0]), first)
         span_s = (t[-1] - t[0]) * 1e-6
         rate = (last - first) / span_s if span_s > 0 else np.zeros(3)
-        pixel = events.y.astype(np.int32)
+        pixel = events.y.astype(np.intp)  # intp: the lookups take it without conversion
         pixel *= self.camera.width
         pixel += events.x
-        batch = _Batch(pixel, t, int((t[0] + t[-1]) // 2), mid, rate, np.empty(0, dtype=np.intp))
-        batch.canvas_pixel = self._project(batch)
+        batch = _Batch(pixel, t, int((t[0] + t[-1]) // 2), mid, rate)
+        self._place(batch)
         self._accumulate(batch, +1.0)
         if self.noise_filter.min_support > 0:
             batch = self._drop_isolated(batch)  # after all are added: they support each other
@@ -206,8 +209,8 @@ class TimestampImager:
         # A ray seen at time b is R(angle_b - angle_anchor) times itself in the anchor camera; an
         # event dt from the batch's mid time is first turned by rate * dt (first order), f + dtheta x f.
         h = (self.canvas_camera.K @ rotation_matrix(batch.angle - self._anchor_angle)).astype(np.float32)
-        bearing = camera.normalised_complex[batch.sensor_pixel]
-        xn, yn = bearing.real, bearing.imag
+        bearing = np.take(camera.normalised_complex, batch.sensor_pixel)
+        xn, yn = bearing.real.copy(), bearing.imag.copy()  # contiguous: each is read three times
         dt = (batch.t_us - batch.t_mid_us).astype(np.float32)
         dt *= np.float32(1e-6)
         wx, wy, wz = (np.float32(w) for w in batch.rate)
@@ -241,13 +244,18 @@ class TimestampImager:
         inside &= column.view(np.uintp) < self._canvas_width
         row *= self._canvas_width
         row += column
-        np.putmask(row, ~inside, self._canvas_width * self._canvas_height)
+        if not inside.all():  # rare; np.putmask over every event costs more than the projection
+            row[~inside] = self._canvas_width * self._canvas_height
         return row
 
+    def _place(self, batch: _Batch) -> None:
+        """Set the batch's canvas pixels and times in the current anchor's frame."""
+        batch.canvas_pixel = self._project(batch)
+        batch.seconds = (batch.t_us - self._anchor_t_us).astype(np.float32)
+        batch.seconds *= np.float32(1e-6)
+
     def _accumulate(self, batch: _Batch, sign: float) -> None:
-        seconds = (batch.t_us - self._anchor_t_us).astype(np.float32)
-        seconds *= np.float32(sign * 1e-6)
-        np.add.at(self._sums, batch.canvas_pixel, seconds)
+        np.add.at(self._sums, batch.canvas_pixel, batch.seconds if sign > 0 else -batch.seconds)
         np.add.at(self._counts, batch.canvas_pixel, np.float32(sign))
         self.n_events += int(sign) * batch.t_us.size
         if sign < 0:  # a pixel left empty keeps no rounding residue of its removed times
@@ -275,7 +283,7 @@ class TimestampImager:
         self.n_events = 0
         self._set_anchor(t_us, angle)
         for batch in self._batches:
-            batch.canvas_pixel = self._project(batch)
+            self._place(batch)
             self._accumulate(batch, +1.0)
 
 
