@@ -56,7 +56,8 @@ def rho_threshold(config: SegmentationConfig, gyro_rad_s: np.ndarray) -> float:
 
 
 def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> tuple[np.ndarray, np.ndarray]:
-    """uint8 mask (1 = independently moving) and the smoothed rho it was thresholded from.
+    """uint8 mask (1 = independently moving) and the smoothed rho it was thresholded from, taken
+    on the box that holds the mask (0 elsewhere: only the mask's pixels are read downstream).
 
     Smoothing and thresholding run on T / dT itself: rho is T / dT minus a constant, so the
     Gaussian of rho is the rho of the Gaussian, and ``rho > theta`` is a threshold on T / dT.
@@ -69,6 +70,7 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         smoothed = cv2.GaussianBlur(smoothed, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
     mask = np.greater(smoothed, threshold).view(np.uint8)
+    rho = np.zeros(mask.shape, dtype=np.float32)  # calloc: pages outside the box are never touched
     left, top, width, height = cv2.boundingRect(mask)
     if width and height:
         margin = config.margin_px
@@ -77,7 +79,8 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         cleaned = clean_mask(mask[rows, columns], image.normalised_t[rows, columns] > threshold, config)
         mask = np.zeros_like(mask)
         mask[rows, columns] = cleaned
-    return mask, image.rho_of(smoothed, out=None if smoothed is image.normalised_t else smoothed)
+        image.rho_of(smoothed[rows, columns], out=rho[rows, columns])
+    return mask, rho
 
 
 def clean_mask(mask: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:
