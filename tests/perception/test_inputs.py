@@ -40,7 +40,9 @@ def test_polarity_conventions_agree():
     binary = make_event_packet(x, y, t, np.array([0, 1, 1, 0]), 64, 48)
     signed = make_event_packet(x, y, t, np.array([-1, 1, 1, -1]), 64, 48)
     boolean = make_event_packet(x, y, t, np.array([False, True, True, False]), 64, 48)
-    assert binary.p.tolist() == signed.p.tolist() == boolean.p.tolist() == [-1, 1, 1, -1]
+    floats = make_event_packet(x, y, t, np.array([-1.0, 1.0, 1.0, -1.0]), 64, 48)
+    packets = (binary, signed, boolean, floats)
+    assert all(packet.p.tolist() == [-1, 1, 1, -1] and packet.p.dtype == np.int8 for packet in packets)
 
 
 def test_frontend_rejects_stream_going_backwards_between_pushes():
