@@ -18,9 +18,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from legged_catch.perception.dv_serve import free_port, start_server
+from legged_catch.perception.event_io import write_aedat4
 from legged_catch.perception.events import EventPacket
 from legged_catch.perception.sources import open_event_source
-from tests.perception.dv_streams import free_port, start_stream, write_test_recording
+from legged_catch.perception.synthetic import uniform_recording
 
 
 def spin(seconds: float) -> None:
@@ -44,7 +46,7 @@ def read(uri: str, events_wanted: int, busy_s: float, timeout_s: float) -> tuple
 
 def read_stream(path: Path, events_wanted: int, realtime: bool, busy_s: float, timeout_s: float) -> tuple[float, int]:
     events_port, imu_port = free_port(), free_port()
-    writer = start_stream(path, events_port, imu_port, realtime=realtime)
+    writer = start_server(path, events_port, imu_port, realtime=realtime)
     try:
         return read(f"tcp://127.0.0.1:{events_port}?imu={imu_port}", events_wanted, busy_s, timeout_s)
     finally:
@@ -64,8 +66,8 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as folder:
         print(f"writing {args.duration_ms} ms at {args.events_per_ms} events/ms ...", flush=True)
-        path = write_test_recording(Path(folder) / "bench.aedat4", duration_us=args.duration_ms * 1000,
-                                    events_per_ms=args.events_per_ms)
+        path = Path(folder) / "bench.aedat4"
+        write_aedat4(path, uniform_recording(args.duration_ms * 1000, args.events_per_ms))
         wanted = args.duration_ms * args.events_per_ms
         rows.append(("file, unpaced", 0.0, *read(str(path), wanted, 0.0, args.timeout_s)))
         rows.append(("tcp, unpaced burst", 0.0, *read_stream(path, wanted, False, 0.0, args.timeout_s)))

@@ -1,4 +1,5 @@
-"""Readers for recorded event streams: AEDAT4 (DV software), numpy ``.npz`` and text ``t x y p``.
+"""Readers for recorded event streams: AEDAT4 (DV software), numpy ``.npz`` and text ``t x y p``;
+writers for ``.npz`` and AEDAT4.
 
 Each reader returns a :class:`Recording` of raw arrays; validation against the sensor size
 happens in :func:`legged_catch.perception.events.make_event_packet` when the events are pushed
@@ -141,3 +142,41 @@ def write_npz(path: str | Path, recording: Recording) -> None:
     if recording.imu_t_us is not None:
         arrays.update(imu_t_us=recording.imu_t_us, imu_gyro_rad_s=recording.imu_gyro_rad_s, imu_acc_m_s2=recording.imu_acc_m_s2)
     np.savez_compressed(Path(path), **arrays)
+
+
+def write_aedat4(path: str | Path, recording: Recording, camera_name: str = "DVXplorer_RECORDING",
+                 packet_us: int = 1000) -> None:
+    """Write ``recording`` as DV would (dv-processing's ``MonoCameraWriter``): the events in packets of
+    ``packet_us``, each followed by the IMU samples of its time (in g and deg/s), e.g. to serve it
+    with :mod:`legged_catch.perception.dv_serve`. One ``push_back`` per event: about 10 us each."""
+    import dv_processing as dv
+
+    if recording.width is None or recording.height is None:
+        raise EventInputError(f"{path}: an AEDAT4 event stream needs the sensor size (the recording has none)")
+    config = dv.io.MonoCameraWriter.Config(camera_name)
+    config.addEventStream((int(recording.width), int(recording.height)))
+    has_imu = recording.imu_t_us is not None
+    if has_imu:
+        config.addImuStream()
+    writer = dv.io.MonoCameraWriter(str(path), config)
+    t_us = np.asarray(recording.t_us, dtype=np.int64)
+    imu_t = np.asarray(recording.imu_t_us, dtype=np.int64) if has_imu else np.zeros(0, dtype=np.int64)
+    if np.any(np.diff(t_us) < 0) or np.any(np.diff(imu_t) < 0):
+        raise EventInputError(f"{path}: the recording's events or IMU samples are not in time order")
+    times = np.concatenate([t_us, imu_t])
+    if times.size == 0:
+        del writer
+        return
+    start = int(times.min()) // packet_us * packet_us
+    for first in range(start, int(times.max()) + 1, packet_us):
+        lo, hi = np.searchsorted(t_us, [first, first + packet_us])
+        if hi > lo:
+            events = dv.EventStore()
+            for i in range(lo, hi):
+                events.push_back(int(t_us[i]), int(recording.x[i]), int(recording.y[i]), bool(recording.p[i] > 0))
+            writer.writeEvents(events)
+        for j in range(*np.searchsorted(imu_t, [first, first + packet_us])):
+            acc_g = np.asarray(recording.imu_acc_m_s2[j], dtype=float) / STANDARD_GRAVITY_M_S2
+            gyro_deg_s = np.rad2deg(np.asarray(recording.imu_gyro_rad_s[j], dtype=float))
+            writer.writeImu(dv.IMU(int(imu_t[j]), 25.0, *acc_g, *gyro_deg_s, 0.0, 0.0, 0.0))
+    del writer  # closes the file

@@ -1,4 +1,5 @@
-"""Analytic event streams for the frontend's tests and benchmark (not a camera simulator).
+"""Analytic event streams for the frontend's tests and benchmark (not a camera simulator), and
+uniform random ones at a given rate for the event sources' (:func:`uniform_recording`).
 
 A camera at the origin rotates at a constant rate over a textured background at infinity while
 a textured ball flies along a parabola; events follow a minimal contrast-threshold model (log
@@ -16,6 +17,7 @@ import cv2
 import numpy as np
 
 from legged_catch.perception.camera import CameraModel
+from legged_catch.perception.event_io import Recording
 
 
 @dataclass(frozen=True)
@@ -162,3 +164,19 @@ def simulate_events(scene: SyntheticScene) -> SyntheticEvents:
         x=(pixel[order] % width).astype(np.int16), y=(pixel[order] // width).astype(np.int16),
         t_us=t_us[order], p=p[order], gyro_rad_s=np.asarray(scene.gyro_rad_s, dtype=float),
     )
+
+
+def uniform_recording(duration_us: int, events_per_ms: int, width: int = 640, height: int = 480, seed: int = 0,
+                      t0_us: int = 0, gyro_rad_s: tuple[float, float, float] = (0.0, np.radians(30.0), 0.0),
+                      acc_m_s2: tuple[float, float, float] = (0.981, -9.81, 0.0)) -> Recording:
+    """Events uniform over the sensor, ``events_per_ms`` in every millisecond, and a 1 kHz IMU
+    (mid-millisecond samples) of a constant rate and acceleration: a stream of a known size."""
+    rng = np.random.default_rng(seed)
+    ms = np.repeat(np.arange(duration_us // 1000, dtype=np.int64), events_per_ms)
+    t_us = t0_us + ms * 1000 + rng.integers(0, 1000, ms.size)
+    t_us = np.sort(t_us.reshape(-1, events_per_ms), axis=1).ravel() if events_per_ms else t_us
+    imu_t = t0_us + np.arange(duration_us // 1000, dtype=np.int64) * 1000 + 500
+    return Recording(x=rng.integers(0, width, ms.size), y=rng.integers(0, height, ms.size), t_us=t_us,
+                     p=rng.integers(0, 2, ms.size).astype(np.int8), width=width, height=height, imu_t_us=imu_t,
+                     imu_gyro_rad_s=np.tile(np.asarray(gyro_rad_s, dtype=float), (imu_t.size, 1)),
+                     imu_acc_m_s2=np.tile(np.asarray(acc_m_s2, dtype=float), (imu_t.size, 1)))

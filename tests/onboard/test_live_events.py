@@ -24,7 +24,8 @@ from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.perception.event_io import Recording, write_npz
 from legged_catch.perception.sources import open_event_source
 from tests.onboard.test_runner import pose, state
-from tests.perception.dv_streams import CAMERA_NAME, free_port, start_stream, write_test_recording
+from legged_catch.perception.dv_serve import free_port, start_server
+from tests.perception.dv_streams import CAMERA_NAME, write_test_recording
 from tests.perception.test_dv_calibration import camera_calibration, imu_calibration, write_calibration
 
 LOOPBACK = UdpAddress("127.0.0.1", 0)
@@ -86,7 +87,7 @@ def test_cli_runs_on_a_recording_end_to_end(recording_path, policy_path, metadat
 
 def test_a_stream_that_stops_holds_the_stance_and_reconnects(recording_path, policy_path, metadata):
     events_port, imu_port = free_port(), free_port()
-    first = start_stream(recording_path, events_port, imu_port, stop_after=300, realtime=True, linger_s=0.2)
+    first = start_server(recording_path, events_port, imu_port, stop_after=300, realtime=True, linger_s=0.2)
     second = None
     source = open_event_source(f"tcp://127.0.0.1:{events_port}?imu={imu_port}")
     config = RunnerConfig(sensors_from_robot=False, T_base_camera=mjcf_camera_mount(), events_timeout_s=0.1)
@@ -103,7 +104,7 @@ def test_a_stream_that_stops_holds_the_stance_and_reconnects(recording_path, pol
             before = _drive(robot, port, metadata, 15.0, until=lambda a: not source.connected, origin=origin)
             first.wait(timeout=20)
             silent = _drive(robot, port, metadata, 0.3, origin=origin)
-            second = start_stream(recording_path, events_port, imu_port, realtime=True)
+            second = start_server(recording_path, events_port, imu_port, realtime=True)
             after = _drive(robot, port, metadata, 15.0, origin=origin,
                            until=lambda a: sum(x.flags == TargetFlags.NONE for x in a) >= 5)
         finally:
@@ -143,7 +144,7 @@ def test_cli_refusals_are_one_line(policy_path, recording_path, tmp_path, capsys
         capsys, *policy, "--events", str(tmp_path / "no_imu.npz"))
     other = write_calibration(tmp_path / "other.json", [camera_calibration("DVXplorer_OTHER")])
     events_port = free_port()
-    writer = start_stream(recording_path, events_port)
+    writer = start_server(recording_path, events_port)
     try:  # the stream's camera (from DV) has no entry in the calibration file
         assert f"no calibration for camera '{CAMERA_NAME}'" in _error_line(
             capsys, *policy, "--events", f"tcp://127.0.0.1:{events_port}", "--calibration", str(other),

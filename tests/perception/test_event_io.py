@@ -115,3 +115,30 @@ def test_aedat4_written_by_dv_processing_reads_back(tmp_path):
     assert recording.imu_t_us.tolist() == [1200]
     np.testing.assert_allclose(recording.imu_gyro_rad_s, [[np.pi / 2, 0.0, 0.0]], rtol=1e-6)
     np.testing.assert_allclose(recording.imu_acc_m_s2, [[0.0, 0.0, 9.80665]], rtol=1e-6)
+
+
+def test_write_aedat4_round_trip(tmp_path):
+    """Our AEDAT4 writer (dv-processing's MonoCameraWriter) reads back through the aedat decoder."""
+    from legged_catch.perception.event_io import write_aedat4
+    from legged_catch.perception.synthetic import uniform_recording
+
+    original = uniform_recording(20_000, 50, width=320, height=240, seed=3, t0_us=1_000_250)
+    write_aedat4(tmp_path / "out.aedat4", original, "DVXplorer_TEST")
+    back = read_events(tmp_path / "out.aedat4")
+    assert (back.width, back.height) == (320, 240) and back.t_us.size == 20 * 50
+    for name in ("x", "y", "t_us"):
+        assert np.array_equal(getattr(back, name), getattr(original, name)), name
+    assert np.array_equal(back.p, original.p)
+    assert np.array_equal(back.imu_t_us, original.imu_t_us)
+    np.testing.assert_allclose(back.imu_gyro_rad_s, original.imu_gyro_rad_s, rtol=1e-6)
+    np.testing.assert_allclose(back.imu_acc_m_s2, original.imu_acc_m_s2, rtol=1e-6)
+
+
+def test_write_aedat4_refusals(tmp_path):
+    from legged_catch.perception.event_io import write_aedat4
+
+    t = np.array([5, 3, 9])
+    with pytest.raises(EventInputError, match="needs the sensor size"):
+        write_aedat4(tmp_path / "a.aedat4", Recording(x=t, y=t, t_us=t, p=t % 2))
+    with pytest.raises(EventInputError, match="not in time order"):
+        write_aedat4(tmp_path / "b.aedat4", Recording(x=t, y=t, t_us=t, p=t % 2, width=10, height=10))

@@ -13,7 +13,8 @@ from legged_catch.perception import read_events
 from legged_catch.perception.event_io import Recording, write_npz
 from legged_catch.perception.events import EventPacket, ImuPacket
 from legged_catch.perception.sources import EventSourceError, open_event_source
-from tests.perception.dv_streams import CAMERA_NAME, free_port, start_stream, write_test_recording
+from legged_catch.perception.dv_serve import free_port, start_server
+from tests.perception.dv_streams import CAMERA_NAME, write_test_recording
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +110,7 @@ def test_tcp_stream_delivers_the_recording_in_order(recording_path):
     """DV's two outputs (events, IMU) on loopback: the same events in the same order as the file."""
     reference = read_events(recording_path)
     events_port, imu_port = free_port(), free_port()
-    writer = start_stream(recording_path, events_port, imu_port)
+    writer = start_server(recording_path, events_port, imu_port)
     try:
         with open_event_source(f"tcp://127.0.0.1:{events_port}?imu={imu_port}") as source:
             assert (source.resolution, source.camera_name, source.has_imu) == ((640, 480), CAMERA_NAME, True)
@@ -126,7 +127,7 @@ def test_tcp_stream_delivers_the_recording_in_order(recording_path):
 def test_unix_socket_stream_without_imu(recording_path, tmp_path):
     reference = read_events(recording_path)
     socket_path = tmp_path / "events.sock"
-    writer = start_stream(recording_path, 0, unix_socket=socket_path)
+    writer = start_server(recording_path, 0, unix_socket=socket_path)
     try:
         with open_event_source(f"unix://{socket_path}") as source:
             assert not source.has_imu
@@ -139,7 +140,7 @@ def test_unix_socket_stream_without_imu(recording_path, tmp_path):
 
 def test_a_stopped_stream_is_reconnected(recording_path):
     port = free_port()
-    first = start_stream(recording_path, port, stop_after=50, linger_s=0.2)
+    first = start_server(recording_path, port, stop_after=50, linger_s=0.2)
     source = open_event_source(f"tcp://127.0.0.1:{port}")
     try:
         events, _, _ = _collect(source, 50 * 150, 0)
@@ -151,7 +152,7 @@ def test_a_stopped_stream_is_reconnected(recording_path):
         assert not source.connected and source.connections == 1
         for _ in range(3):  # nobody listens: retries fail quietly
             source.poll()
-        second = start_stream(recording_path, port)
+        second = start_server(recording_path, port)
         try:
             more, _, _ = _collect(source, 60_000, 0)
         finally:
@@ -168,7 +169,7 @@ def test_refused_connection_and_wrong_stream_are_clear(recording_path):
                                                r"connect: Connection refused$"):
         open_event_source(f"tcp://127.0.0.1:{port}")
     events_port, imu_port = free_port(), free_port()
-    writer = start_stream(recording_path, events_port, imu_port)
+    writer = start_server(recording_path, events_port, imu_port)
     try:  # the IMU output given as the event stream
         with pytest.raises(EventSourceError, match="the event connection carries no event stream"):
             open_event_source(f"tcp://127.0.0.1:{imu_port}")
