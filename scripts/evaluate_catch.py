@@ -121,6 +121,8 @@ def parse_args() -> argparse.Namespace:
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/onboard.md)")
     parser.add_argument("--commit-time-to-impact-s", type=float, default=None,
                         help="the runner's latest latch before the predicted impact, seconds (default: the runner's)")
+    parser.add_argument("--noise-filter-support", type=int, default=None,
+                        help="the runner's frontend noise filter (default: the runner's, off; docs/perception.md)")
     parser.add_argument("--drop", type=_bounded(0.0, 1.0, "a share of datagrams in [0, 1]"), default=0.0,
                         help="share of datagrams the wire loses, in each direction (live events only)")
     parser.add_argument("--jitter-ms", type=_bounded(0.0, 1000.0, "0 to 1000 milliseconds"), default=0.0,
@@ -220,7 +222,8 @@ def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
     flags = ["--estimate-latency-ms", args.latency_ms]
     for flag, value in (("--strategy", args.strategy), ("--refine-until-s", args.refine_until_s),
                         ("--stable-latch-within-s", args.stable_latch_within_s),
-                        ("--commit-time-to-impact-s", args.commit_time_to_impact_s)):
+                        ("--commit-time-to-impact-s", args.commit_time_to_impact_s),
+                        ("--noise-filter-support", args.noise_filter_support)):
         if value is not None:
             flags += [flag, str(value)]
     return tuple(flags)
