@@ -19,7 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-from legged_catch.training.cli import add_policy_source_args, add_task_args, evaluation_env_and_policy
+from legged_catch.training.cli import add_policy_source_args, add_task_args, evaluation_env_and_policy, step_progress
 from legged_catch.training.tracking import evaluate
 
 
@@ -33,7 +33,7 @@ def main(argv=None) -> int:
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
     env, policy, source, device = evaluation_env_and_policy(args, {"domain_rand": {"push_robots": args.pushes}})
-    result = evaluate(env, policy, args.delay, args.seconds)
+    result = evaluate(env, policy, args.delay, args.seconds, on_step=step_progress("evaluate_tracking"))
     result.update({"policy": source, "device": device, "task": args.task})
     print(f"\npolicy {source} on {device}, {args.task}, {args.num_envs} envs, {result['seconds']:.0f} s")
     reach = result["reach_mean_distance_m"]

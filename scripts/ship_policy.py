@@ -21,7 +21,7 @@ from pathlib import Path
 
 from legged_catch import RESOURCES_DIR
 from legged_catch.registry import task_registry
-from legged_catch.training.cli import add_checkpoint_args, default_device
+from legged_catch.training.cli import add_checkpoint_args, default_device, step_progress
 from legged_catch.training.curves import iterations_trained, load_run_scalars, plot
 from legged_catch.training.export import ONNX_TOLERANCE, export_policy
 from legged_catch.training.policies import actor_policy
@@ -93,7 +93,7 @@ def main(argv=None) -> int:
         return 1
 
     policy = actor_policy(runner, device)
-    metrics = evaluate(env, policy)
+    metrics = evaluate(env, policy, on_step=step_progress("ship_policy: tracking"))
     metrics.pop("mean_distance_trace_m")
     metrics["reach"] = step_response(env, policy, REACH_OFFSETS_B, time_to_impact_s=REACH_TIME_TO_IMPACT_S)
     metrics.update({"task": args.task, "eval_task": eval_task, "checkpoint": ckpt.name, "run": run.name,

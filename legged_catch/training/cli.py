@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,14 @@ from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run
 
 def default_device() -> str:
     return "cuda:0" if torch.cuda.is_available() else "cpu"
+
+
+def step_progress(label: str, fraction: float = 0.1) -> Callable[[int, int], None]:
+    """A callback ``(step, steps)`` that prints a line at every ``fraction`` of the steps (long evaluations)."""
+    def report(step: int, steps: int) -> None:
+        if step == steps or step % max(1, int(steps * fraction)) == 0:
+            print(f"[{label}] step {step}/{steps}", flush=True)
+    return report
 
 
 def add_task_args(parser: argparse.ArgumentParser, num_envs: int | None = None,

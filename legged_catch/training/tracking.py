@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import torch
 
@@ -14,12 +16,14 @@ HEIGHT_BINS_M = {"below -0.15": (-np.inf, -0.15), "within 0.15": (-0.15, 0.15), 
 
 
 def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = None,
-             reach_delays_s: tuple[float, ...] = REACH_DELAYS_S) -> dict:
+             reach_delays_s: tuple[float, ...] = REACH_DELAYS_S,
+             on_step: Callable[[int, int], None] | None = None) -> dict:
     """Run ``policy`` on ``env`` for one episode per world; collect distances and falls (and what fell).
 
     The main figure is the distance ``delay_s`` after each target change; ``reach_delays_s`` give the
     mean distance at those earlier times (the speed of the reach, which catching needs). From
     ``delay_s`` on, until the next change, the base's angular speed is averaged: how still it holds.
+    ``on_step(step, steps)`` is called after every step (progress output).
     """
     n, dev = env.num_envs, env.device
     steps = int(round((seconds or env.max_episode_length_s) / env.dt))
@@ -57,6 +61,8 @@ def evaluate(env, policy: Policy, delay_s: float = 1.0, seconds: float | None = 
                     target_heights.append((env.target_pos_w[:, 2] - env.spawn_net_z_w)[due])
             holding = (since_change >= sample_steps[delay_s]) & first_episode
             holding_ang_speed.append(env.base_ang_vel[holding].norm(dim=1))
+            if on_step is not None:
+                on_step(step + 1, steps)
     at = {d: torch.cat(v).cpu().numpy() if v else np.zeros(0) for d, v in samples.items()}
     d = at[delay_s]
     heights = torch.cat(target_heights).cpu().numpy()

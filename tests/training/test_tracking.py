@@ -69,3 +69,18 @@ def test_distances_are_split_by_the_target_height_above_the_spawn(fresh_flat_env
     assert bins["above 0.15"]["mean_distance_m"] > bins["within 0.15"]["mean_distance_m"] + 0.3
     counts = sum(b["count"] for b in bins.values())
     assert counts == result["num_samples"]
+
+
+def test_evaluation_reports_its_progress(fresh_flat_env, capsys):
+    from legged_catch.training.cli import step_progress
+
+    calls = []
+    env = fresh_flat_env
+    evaluate(env, lambda obs: torch.zeros(obs.shape[0], env.num_actions), delay_s=0.1, seconds=0.2,
+             on_step=lambda step, steps: calls.append((step, steps)))
+    steps = int(round(0.2 / env.dt))
+    assert calls == [(k, steps) for k in range(1, steps + 1)]
+    report = step_progress("eval", fraction=0.5)
+    for k in range(1, 11):
+        report(k, 10)
+    assert capsys.readouterr().out.splitlines() == ["[eval] step 5/10", "[eval] step 10/10"]
