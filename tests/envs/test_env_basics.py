@@ -80,6 +80,10 @@ def test_model_facts_match_the_reference():
     assert np.allclose(d.site("net_center").xpos - base, [0, 0, 0.5])
     assert np.allclose(d.site("LF_FOOT").xpos - base, [0.4478, 0.3012, -0.6005], atol=1e-4)
     assert np.allclose(d.site("RH_FOOT").xpos - base, [-0.4478, -0.3012, -0.6005], atol=1e-4)
+    # The knee's collision sphere is the URDF's knee drive: centred 0.07 m inboard of the KFE joint.
+    for leg, side in (("LF", 1), ("LH", 1), ("RF", -1), ("RH", -1)):
+        knee, joint = d.geom(f"{leg}_THIGH_knee").xpos, d.body(f"{leg}_SHANK").xpos
+        assert np.allclose(knee - joint, [0.0, -side * 0.07, 0.0], atol=1e-6), leg
     # Only the robot's collision geoms touch the ground; the net touches nothing.
     for g in range(m.ngeom):
         body = m.body(m.geom_bodyid[g]).name

@@ -66,9 +66,9 @@
         <body name="LF_THIGH" pos="0.0599 0.0838 0">
           <inertial pos="0 0.0308 -0.2457" mass="3.071" fullinertia="0.0299 0.0296 0.0049 0 -0.0001 0.0041"/>
           <joint name="LF_HFE" axis="0 1 0" range="-9.42 9.42"/>
-          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long); a sphere of its radius collides far cheaper -->
+          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long, centred 0.07 m inboard of the KFE joint); a sphere of its radius collides far cheaper -->
           <geom name="LF_THIGH_knee" class="collision" type="sphere" size="0.06"
-                pos="0 0.1003 -0.285"/>
+                pos="0 0.0303 -0.285"/>
           <geom name="LF_THIGH_link" class="collision" type="capsule" size="0.04"
                 fromto="0 0.05 -0.03 0 0.08 -0.22"/>
           <body name="LF_SHANK" pos="0 0.1003 -0.285">
@@ -91,9 +91,9 @@
         <body name="LH_THIGH" pos="-0.0599 0.0838 0">
           <inertial pos="-0 0.0308 -0.2457" mass="3.071" fullinertia="0.0299 0.0296 0.0049 -0 0.0001 0.0041"/>
           <joint name="LH_HFE" axis="0 1 0" range="-9.42 9.42"/>
-          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long); a sphere of its radius collides far cheaper -->
+          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long, centred 0.07 m inboard of the KFE joint); a sphere of its radius collides far cheaper -->
           <geom name="LH_THIGH_knee" class="collision" type="sphere" size="0.06"
-                pos="-0 0.1003 -0.285"/>
+                pos="-0 0.0303 -0.285"/>
           <geom name="LH_THIGH_link" class="collision" type="capsule" size="0.04"
                 fromto="0 0.05 -0.03 0 0.08 -0.22"/>
           <body name="LH_SHANK" pos="-0 0.1003 -0.285">
@@ -116,9 +116,9 @@
         <body name="RF_THIGH" pos="0.0599 -0.0838 0">
           <inertial pos="0 -0.0308 -0.2457" mass="3.071" fullinertia="0.0299 0.0296 0.0049 -0 -0.0001 -0.0041"/>
           <joint name="RF_HFE" axis="0 1 0" range="-9.42 9.42"/>
-          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long); a sphere of its radius collides far cheaper -->
+          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long, centred 0.07 m inboard of the KFE joint); a sphere of its radius collides far cheaper -->
           <geom name="RF_THIGH_knee" class="collision" type="sphere" size="0.06"
-                pos="0 -0.1003 -0.285"/>
+                pos="0 -0.0303 -0.285"/>
           <geom name="RF_THIGH_link" class="collision" type="capsule" size="0.04"
                 fromto="0 -0.05 -0.03 0 -0.08 -0.22"/>
           <body name="RF_SHANK" pos="0 -0.1003 -0.285">
@@ -141,9 +141,9 @@
         <body name="RH_THIGH" pos="-0.0599 -0.0838 0">
           <inertial pos="-0 -0.0308 -0.2457" mass="3.071" fullinertia="0.0299 0.0296 0.0049 0 0.0001 -0.0041"/>
           <joint name="RH_HFE" axis="0 1 0" range="-9.42 9.42"/>
-          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long); a sphere of its radius collides far cheaper -->
+          <!-- knee drive (URDF: cylinder r 0.06, 0.08 long, centred 0.07 m inboard of the KFE joint); a sphere of its radius collides far cheaper -->
           <geom name="RH_THIGH_knee" class="collision" type="sphere" size="0.06"
-                pos="-0 -0.1003 -0.285"/>
+                pos="-0 -0.0303 -0.285"/>
           <geom name="RH_THIGH_link" class="collision" type="capsule" size="0.04"
                 fromto="0 -0.05 -0.03 0 -0.08 -0.22"/>
           <body name="RH_SHANK" pos="-0 -0.1003 -0.285">
