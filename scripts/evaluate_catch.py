@@ -98,7 +98,8 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--bins", nargs="+", choices=[label for label, _, _ in SPEED_BINS],
                         default=[label for label, _, _ in SPEED_BINS],
                         help="speed bins to run (default all; a bin's throws are the same whichever others run, "
-                             "so a long run can be split over processes)")
+                             "so a long run can be split over processes; their outcomes may differ by a few throws, "
+                             "as the runner keeps state across throws)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the per-bin results here")
     parser.add_argument("--aim", choices=(*AIM_REGIONS, BOTH_AIMS), default="disk",

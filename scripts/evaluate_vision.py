@@ -179,6 +179,7 @@ def main() -> None:
                                    depth_noise_sigma=args.depth_noise_sigma, depth_far_sigma=args.depth_far_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
     acceptance = AcceptanceConfig(min_inliers=args.min_inliers, min_span_s=args.min_span_s, early_max_impact_sigma_m=args.early_max_impact_sigma_m,
                                   early_min_inliers=args.early_min_inliers, early_min_span_s=args.early_min_span_s)
+    noise_filter = NoiseFilterConfig(min_support=args.noise_filter_support)
     source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, simulation_config(args), args.speed_min, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
@@ -189,7 +190,7 @@ def main() -> None:
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
         frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px,
-                                NoiseFilterConfig(min_support=args.noise_filter_support))
+                                noise_filter)
         result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:

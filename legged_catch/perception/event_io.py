@@ -167,6 +167,9 @@ def write_aedat4(path: str | Path, recording: Recording, camera_name: str = "DVX
     if times.size == 0:
         del writer
         return
+    if has_imu:
+        acc_g = np.asarray(recording.imu_acc_m_s2, dtype=float) / STANDARD_GRAVITY_M_S2
+        gyro_deg_s = np.rad2deg(np.asarray(recording.imu_gyro_rad_s, dtype=float))
     start = int(times.min()) // packet_us * packet_us
     for first in range(start, int(times.max()) + 1, packet_us):
         lo, hi = np.searchsorted(t_us, [first, first + packet_us])
@@ -176,7 +179,5 @@ def write_aedat4(path: str | Path, recording: Recording, camera_name: str = "DVX
                 events.push_back(int(t_us[i]), int(recording.x[i]), int(recording.y[i]), bool(recording.p[i] > 0))
             writer.writeEvents(events)
         for j in range(*np.searchsorted(imu_t, [first, first + packet_us])):
-            acc_g = np.asarray(recording.imu_acc_m_s2[j], dtype=float) / STANDARD_GRAVITY_M_S2
-            gyro_deg_s = np.rad2deg(np.asarray(recording.imu_gyro_rad_s[j], dtype=float))
-            writer.writeImu(dv.IMU(int(imu_t[j]), 25.0, *acc_g, *gyro_deg_s, 0.0, 0.0, 0.0))
+            writer.writeImu(dv.IMU(int(imu_t[j]), 25.0, *acc_g[j], *gyro_deg_s[j], 0.0, 0.0, 0.0))
     del writer  # closes the file
