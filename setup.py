@@ -5,6 +5,7 @@ from setuptools import find_packages, setup
 # Versions known to work together (see README). The perception/onboard extras need no torch or warp.
 ONBOARD = [
     "numpy>=1.26",
+    "numba>=0.60",  # the timestamp image's per-event loops (perception/event_kernels.py)
     "opencv-python-headless>=4.9",
     "scikit-learn>=1.4",
     "scipy>=1.11",

@@ -101,11 +101,6 @@ class CameraModel:
         v, u = np.mgrid[0 : self.height, 0 : self.width]
         return self.undistort_points(u.ravel(), v.ravel()).astype(np.float32)
 
-    @cached_property
-    def normalised_complex(self) -> np.ndarray:
-        """:attr:`normalised_lookup` as complex64 x + iy: one gather per event fetches both."""
-        return self.normalised_lookup.view(np.complex64).ravel()
-
     def distort_normalised(self, xy: np.ndarray) -> np.ndarray:
         """Distorted pixel coordinates (N, 2) of normalised undistorted coordinates (N, 2)."""
         points = np.column_stack([np.asarray(xy, float).reshape(-1, 2), np.ones(len(xy))])

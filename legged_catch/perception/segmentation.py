@@ -61,25 +61,42 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
 
     Smoothing and thresholding run on T / dT itself: rho is T / dT minus a constant, so the
     Gaussian of rho is the rho of the Gaussian, and ``rho > theta`` is a threshold on T / dT.
-    Only the smoothing and the threshold touch the whole image: the clean-up runs on the box of
-    the thresholded pixels (plus the reach of its kernels), which is all it can change.
+    The smoothing and the threshold run on the image's occupied box (:attr:`TimestampImage.box`),
+    the clean-up on the box of the thresholded pixels (plus the reach of its kernels), which is
+    all each can change.
     """
-    smoothed = image.normalised_t
+    normalised = image.normalised_t
+    height, width = normalised.shape
+    mask = np.zeros(normalised.shape, dtype=np.uint8)
+    rho = np.zeros(normalised.shape, dtype=np.float32)  # calloc: pages outside the box are never touched
+    # Pixels farther than the Gaussian's reach from every occupied pixel smooth to exactly 0 and
+    # never pass the (positive) threshold, and the clean-up reaches a margin beyond the pixels
+    # that pass: the occupied box grown by both is all this can read or change.
+    if image.box is None:
+        x0, y0, x1, y1 = 0, 0, width, height
+    else:
+        grow = config.smoothing_px // 2 + config.margin_px
+        x0, y0, x1, y1 = image.box
+        x0, y0, x1, y1 = max(0, x0 - grow), max(0, y0 - grow), min(width, x1 + grow), min(height, y1 + grow)
+        if x1 <= x0 or y1 <= y0:
+            return mask, rho
+    region = (slice(y0, y1), slice(x0, x1))
+    smoothed = normalised[region]
     if config.smoothing_px > 1:
+        # The region's edges are the image's (replicated, as for the whole image) or lie beyond
+        # the Gaussian's reach from any occupied pixel (zeros, which replicate as zeros).
         size = (config.smoothing_px, config.smoothing_px)
         smoothed = cv2.GaussianBlur(smoothed, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
-    mask = np.greater(smoothed, threshold).view(np.uint8)
-    rho = np.zeros(mask.shape, dtype=np.float32)  # calloc: pages outside the box are never touched
-    left, top, width, height = cv2.boundingRect(mask)
-    if width and height:
+    above = np.greater(smoothed, threshold).view(np.uint8)
+    left, top, box_width, box_height = cv2.boundingRect(above)
+    if box_width and box_height:
         margin = config.margin_px
-        rows = slice(max(0, top - margin), top + height + margin)
-        columns = slice(max(0, left - margin), left + width + margin)
-        cleaned = clean_mask(mask[rows, columns], image.normalised_t[rows, columns] > threshold, config)
-        mask = np.zeros_like(mask)
-        mask[rows, columns] = cleaned
-        image.rho_of(smoothed[rows, columns], out=rho[rows, columns])
+        rows = slice(max(0, top - margin), top + box_height + margin)
+        columns = slice(max(0, left - margin), left + box_width + margin)
+        cleaned = clean_mask(above[rows, columns], normalised[region][rows, columns] > threshold, config)
+        mask[region][rows, columns] = cleaned
+        image.rho_of(smoothed[rows, columns], out=rho[region][rows, columns])
     return mask, rho
 
 

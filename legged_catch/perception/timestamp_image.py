@@ -10,8 +10,9 @@ The window rolls by a few milliseconds per update, so :class:`TimestampImager` d
 work once: an event is rotated into the frame of an *anchor* camera pose when it arrives (one
 rotation per batch of events, to first order per event for its offset from the batch's mid
 time; the per-pixel undistortion a table lookup) and added to the
-per-pixel sums of that frame, and subtracted again when it leaves the window. An update then
-costs its new and expired events plus one pass over the image (the sums normalised). The image
+per-pixel sums of that frame, and subtracted again when it leaves the window (compiled loops,
+event_kernels.py). An update then costs its new and expired events plus one pass over the box
+of the occupied pixels (the sums normalised). The image
 stays in the anchor frame, padded so that the view fits as the camera turns; the homography
 ``to_camera`` takes its pixels into the camera at the window's end. The anchor follows the
 camera: when the camera has turned more than ``max_anchor_angle_rad`` from it, the window's
@@ -29,6 +30,7 @@ import cv2
 import numpy as np
 
 from legged_catch.perception.camera import CameraModel
+from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed
 from legged_catch.perception.events import EventPacket
 from legged_catch.perception.noise import NoiseFilterConfig, neighbour_support
 
@@ -55,6 +57,9 @@ class TimestampImage:
     # homography): the image is drawn in the frame of an anchor pose of the camera.
     to_camera: np.ndarray = field(default_factory=lambda: np.eye(3))
     frame_id: int = 0  # images with the same id share their frame (their pixels are comparable)
+    # (x0, y0, x1, y1), end exclusive: every occupied pixel lies in it (the whole-image passes
+    # downstream need only this box); None: unknown, the whole image.
+    box: tuple[int, int, int, int] | None = None
 
     @property
     def mean_t_s(self) -> np.ndarray:
@@ -96,13 +101,16 @@ class _Batch:
     t_mid_us: int
     angle: np.ndarray  # (3,) cumulative rotation vector at t_mid_us
     rate: np.ndarray  # (3,) mean angular rate over the batch (rad/s)
-    # In the current anchor's frame (set by TimestampImager._place): flat canvas pixel (intp; the
-    # extra bin: outside) and float32 seconds since the anchor, kept to be subtracted on expiry.
+    # In the current anchor's frame (set by TimestampImager._place_and_add): flat canvas pixel
+    # (intp; the extra bin: outside), float32 seconds since the anchor (kept to be subtracted on
+    # expiry) and the canvas box (x0, y0, x1, y1) that holds the batch's pixels.
     canvas_pixel: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.intp))
     seconds: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.float32))
+    box: tuple[int, int, int, int] = (0, 0, 0, 0)
 
     def part(self, keep: np.ndarray | slice) -> "_Batch":
-        return _Batch(self.sensor_pixel[keep], self.t_us[keep], self.t_mid_us, self.angle, self.rate, self.canvas_pixel[keep], self.seconds[keep])
+        """The events ``keep`` of this batch (its box kept: it still bounds them)."""
+        return _Batch(self.sensor_pixel[keep], self.t_us[keep], self.t_mid_us, self.angle, self.rate, self.canvas_pixel[keep], self.seconds[keep], self.box)
 
 
 class TimestampImager:
@@ -133,6 +141,8 @@ class TimestampImager:
         # The anchor's rectified image: the camera's pinhole, padded on every side.
         self.canvas_camera = CameraModel(self._canvas_width, self._canvas_height, camera.fx, camera.fy, camera.cx + self.pad_px, camera.cy + self.pad_px)
         n_canvas = self._canvas_width * self._canvas_height
+        bearings = camera.normalised_lookup.reshape(-1, 2)  # undistorted normalised x, y per sensor pixel
+        self._bearing_x, self._bearing_y = np.ascontiguousarray(bearings[:, 0]), np.ascontiguousarray(bearings[:, 1])
         # float32 sums are exact for the counts; the times are seconds since the anchor, whose age
         # is bounded, so adding and removing them leaves errors far below a microsecond.
         self._sums = np.zeros(n_canvas + 1, dtype=np.float32)  # + one bin for outside
@@ -141,6 +151,7 @@ class TimestampImager:
         self._anchor_angle = np.zeros(3)
         self._anchor_t_us = 0
         self.n_events = 0
+        self._n_occupied = 0  # canvas pixels with at least one event
 
     def add(self, events: EventPacket, angle_at: AngleTrack) -> None:
         """Rotate ``events`` (newer than any added before) into the anchor frame and add them."""
@@ -156,8 +167,7 @@ class TimestampImager:
         pixel *= self.camera.width
         pixel += events.x
         batch = _Batch(pixel, t, int((t[0] + t[-1]) // 2), mid, rate)
-        self._place(batch)
-        self._accumulate(batch, +1.0)
+        self._place_and_add(batch)
         if self.noise_filter.min_support > 0:
             batch = self._drop_isolated(batch)  # after all are added: they support each other
         if batch.t_us.size:
@@ -169,7 +179,7 @@ class TimestampImager:
         isolated = support < self.noise_filter.min_support
         if not isolated.any():
             return batch
-        self._accumulate(batch.part(isolated), -1.0)
+        self._remove(batch.part(isolated))
         self.n_rejected += int(isolated.sum())
         return batch.part(~isolated)
 
@@ -192,81 +202,50 @@ class TimestampImager:
             self._reanchor(t_end_us, angle_end)
             turned = np.zeros(3)
         shape = (self._canvas_height, self._canvas_width)
-        sums, counts = self._sums[:-1].reshape(shape), self._counts[:-1].reshape(shape)
-        # sum(t - t_start) / (count * dT), 0 where the count is 0 (empty pixels).
-        # Empty pixels hold exactly 0 in both sums (see _accumulate), so 0 / 1 keeps them 0.
-        since_start = cv2.scaleAdd(counts, np.float32((self._anchor_t_us - t_start_us) * 1e-6), sums)
-        normalised = cv2.divide(since_start, np.maximum(counts, np.float32(1.0)), scale=1.0 / duration_s)
-        occupied = cv2.countNonZero(counts)
-        mean_of_image = float(cv2.sumElems(normalised)[0] / occupied) if occupied else 0.0
+        box = self._occupied_box()
+        normalised, counts = np.zeros(shape, dtype=np.float32), self._counts[:-1].reshape(shape)
+        normalise_window(self._sums, self._counts, (self._anchor_t_us - t_start_us) * 1e-6, 1.0 / duration_s, normalised, *box)
+        crop = (slice(box[1], box[3]), slice(box[0], box[2]))
+        occupied = self._n_occupied
+        mean_of_image = float(cv2.sumElems(normalised[crop])[0] / occupied) if occupied else 0.0
         # A ray of the anchor is R(turned) times itself in the end camera.
         to_camera = self.camera.K @ rotation_matrix(turned).T @ np.linalg.inv(self.canvas_camera.K)
-        return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us)
+        return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us, box)
 
-    def _project(self, batch: _Batch) -> np.ndarray:
-        """Flat canvas pixel (the extra bin when outside) of the events of ``batch``."""
-        camera = self.camera
-        # A ray seen at time b is R(angle_b - angle_anchor) times itself in the anchor camera; an
-        # event dt from the batch's mid time is first turned by rate * dt (first order), f + dtheta x f.
+    def _occupied_box(self) -> tuple[int, int, int, int]:
+        """(x0, y0, x1, y1), end exclusive, that holds every event of the window (may be loose)."""
+        if not self._batches:
+            return 0, 0, 0, 0
+        boxes = np.array([batch.box for batch in self._batches])
+        x0, y0 = boxes[:, :2].min(axis=0)
+        x1, y1 = boxes[:, 2:].max(axis=0)
+        return (int(x0), int(y0), int(x1), int(y1)) if x1 > x0 and y1 > y0 else (0, 0, 0, 0)
+
+    def _place_and_add(self, batch: _Batch) -> None:
+        """Set the batch's canvas pixels, times and box in the current anchor's frame, and add it.
+
+        A ray seen at time b is R(angle_b - angle_anchor) times itself in the anchor camera; an
+        event dt from the batch's mid time is first turned by rate * dt (first order)."""
         h = (self.canvas_camera.K @ rotation_matrix(batch.angle - self._anchor_angle)).astype(np.float32)
-        bearing = np.take(camera.normalised_complex, batch.sensor_pixel)
-        xn, yn = bearing.real.copy(), bearing.imag.copy()  # contiguous: each is read three times
-        dt = (batch.t_us - batch.t_mid_us).astype(np.float32)
-        dt *= np.float32(1e-6)
-        wx, wy, wz = (np.float32(w) for w in batch.rate)
-        gx = yn * -wz
-        gx += wy
-        gx *= dt
-        gx += xn  # xn + dt (wy - wz yn)
-        gy = xn * wz
-        gy -= wx
-        gy *= dt
-        gy += yn  # yn + dt (wz xn - wx)
-        gz = yn * wx
-        gz -= xn * wy
-        gz *= dt
-        gz += 1.0  # 1 + dt (wx yn - wy xn)
-        z = gx * h[2, 0]
-        z += gy * h[2, 1]
-        z += gz * h[2, 2]
-        u = gx * h[0, 0]
-        u += gy * h[0, 1]
-        u += gz * h[0, 2]
-        u /= z
-        v = gx * h[1, 0]
-        v += gy * h[1, 1]
-        v += gz * h[1, 2]
-        v /= z
-        row = np.rint(v, out=v).astype(np.intp)
-        column = np.rint(u, out=u).astype(np.intp)
-        # One unsigned comparison per axis also catches negative coordinates.
-        inside = row.view(np.uintp) < self._canvas_height
-        inside &= column.view(np.uintp) < self._canvas_width
-        row *= self._canvas_width
-        row += column
-        if not inside.all():  # rare; np.putmask over every event costs more than the projection
-            row[~inside] = self._canvas_width * self._canvas_height
-        return row
+        n = batch.t_us.size
+        batch.canvas_pixel, batch.seconds = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.float32)
+        x0, y0, x1, y1, newly_occupied = project_and_add(
+            batch.sensor_pixel, batch.t_us, batch.t_mid_us, self._bearing_x, self._bearing_y, batch.rate.astype(np.float32), h,
+            self._anchor_t_us, self._canvas_width, self._canvas_height, self._sums, self._counts, batch.canvas_pixel, batch.seconds,
+        )
+        batch.box = (x0, y0, x1, y1)
+        self.n_events += n
+        self._n_occupied += newly_occupied
 
-    def _place(self, batch: _Batch) -> None:
-        """Set the batch's canvas pixels and times in the current anchor's frame."""
-        batch.canvas_pixel = self._project(batch)
-        batch.seconds = (batch.t_us - self._anchor_t_us).astype(np.float32)
-        batch.seconds *= np.float32(1e-6)
-
-    def _accumulate(self, batch: _Batch, sign: float) -> None:
-        np.add.at(self._sums, batch.canvas_pixel, batch.seconds if sign > 0 else -batch.seconds)
-        np.add.at(self._counts, batch.canvas_pixel, np.float32(sign))
-        self.n_events += int(sign) * batch.t_us.size
-        if sign < 0:  # a pixel left empty keeps no rounding residue of its removed times
-            emptied = batch.canvas_pixel[self._counts[batch.canvas_pixel] == 0]
-            self._sums[emptied] = 0.0
+    def _remove(self, batch: _Batch) -> None:
+        self._n_occupied -= remove_placed(batch.canvas_pixel, batch.seconds, self._sums, self._counts)
+        self.n_events -= batch.t_us.size
 
     def _expire(self, t_start_us: int) -> None:
         while self._batches and self._batches[0].t_us[0] <= t_start_us:
             batch = self._batches[0]
             split = int(np.searchsorted(batch.t_us, t_start_us, side="right"))
-            self._accumulate(batch.part(slice(None, split)), -1.0)
+            self._remove(batch.part(slice(None, split)))
             if split == batch.t_us.size:
                 self._batches.popleft()
             else:
@@ -280,11 +259,10 @@ class TimestampImager:
         """Move the anchor to the camera at ``t_us`` and rotate the kept events into it."""
         self._sums[:] = 0.0
         self._counts[:] = 0.0
-        self.n_events = 0
+        self.n_events = self._n_occupied = 0
         self._set_anchor(t_us, angle)
         for batch in self._batches:
-            self._place(batch)
-            self._accumulate(batch, +1.0)
+            self._place_and_add(batch)
 
 
 def constant_rate(gyro_rad_s: np.ndarray, t_ref_us: int) -> AngleTrack:

@@ -1,0 +1,104 @@
+"""Compiled per-event and per-pixel loops of the timestamp image (numba).
+
+In numpy each step of an event's projection is a pass over all events with a temporary array
+(about 25 passes: 18 ns per event), and the normalisation of the canvas five passes over the
+whole image. Compiled, each event and each pixel is visited once. The arithmetic follows the
+numpy formulation step by step in float32 (no fast-math, so no reassociation or fused
+multiply-adds), so an event lands on the same pixel as it would in numpy.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_F32 = np.float32
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def project_and_add(
+    sensor_pixel: np.ndarray, t_us: np.ndarray, t_mid_us: int, bearing_x: np.ndarray, bearing_y: np.ndarray,
+    rate: np.ndarray, homography: np.ndarray, anchor_t_us: int, canvas_width: int, canvas_height: int,
+    sums: np.ndarray, counts: np.ndarray, canvas_pixel: np.ndarray, seconds: np.ndarray,
+) -> tuple[int, int, int, int, int]:
+    """Rotate each event's bearing into the anchor frame, project it into the canvas and add it.
+
+    The rotation is the batch's (``homography`` = K_canvas R, float32 3x3) corrected to first
+    order by ``rate`` (rad/s, float32) for the event's offset from ``t_mid_us``. Writes each
+    event's flat canvas pixel (``canvas_width * canvas_height`` when outside) and its seconds
+    since the anchor, adds both to ``sums`` / ``counts``, and returns the box (x0, y0, x1, y1,
+    end exclusive; empty: x0 >= x1) of the events inside and how many pixels they occupied anew. Gathers, arithmetic and scatters run
+    as separate loops: interleaved, the random lookups stall the arithmetic (2.5x slower here).
+    """
+    n = t_us.size
+    xs, ys = np.empty(n, dtype=np.float32), np.empty(n, dtype=np.float32)
+    for i in range(n):
+        xs[i] = bearing_x[sensor_pixel[i]]
+    for i in range(n):
+        ys[i] = bearing_y[sensor_pixel[i]]
+    h = homography
+    wx, wy, wz = rate[0], rate[1], rate[2]
+    one, micro = _F32(1.0), _F32(1e-6)
+    outside = canvas_width * canvas_height
+    x0, y0, x1, y1 = canvas_width, canvas_height, 0, 0
+    for i in range(n):
+        xn, yn = xs[i], ys[i]
+        dt = _F32(t_us[i] - t_mid_us) * micro
+        gx = (yn * -wz + wy) * dt + xn
+        gy = (xn * wz - wx) * dt + yn
+        gz = (yn * wx - xn * wy) * dt + one
+        z = gx * h[2, 0] + gy * h[2, 1] + gz * h[2, 2]
+        row = np.rint((gx * h[1, 0] + gy * h[1, 1] + gz * h[1, 2]) / z)
+        column = np.rint((gx * h[0, 0] + gy * h[0, 1] + gz * h[0, 2]) / z)
+        seconds[i] = _F32(t_us[i] - anchor_t_us) * micro
+        if 0 <= row < canvas_height and 0 <= column < canvas_width:  # NaN fails too
+            r, c = int(row), int(column)
+            canvas_pixel[i] = r * canvas_width + c
+            x0, y0, x1, y1 = min(x0, c), min(y0, r), max(x1, c + 1), max(y1, r + 1)
+        else:
+            canvas_pixel[i] = outside
+    for i in range(n):
+        sums[canvas_pixel[i]] += seconds[i]
+    occupied = 0
+    for i in range(n):
+        pixel = canvas_pixel[i]
+        occupied += counts[pixel] == 0 and pixel != outside
+        counts[pixel] += one
+    return x0, y0, x1, y1, occupied
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums: np.ndarray, counts: np.ndarray) -> int:
+    """Subtract events placed by :func:`project_and_add`; returns how many canvas pixels they
+    left empty. An emptied pixel keeps no rounding residue of its removed times."""
+    outside = counts.size - 1
+    for i in range(canvas_pixel.size):
+        sums[canvas_pixel[i]] -= seconds[i]
+    emptied = 0
+    for i in range(canvas_pixel.size):
+        pixel = canvas_pixel[i]
+        counts[pixel] -= 1
+        if counts[pixel] == 0:
+            sums[pixel] = 0
+            emptied += pixel != outside
+    return emptied
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def normalise_window(
+    sums: np.ndarray, counts: np.ndarray, offset_s: float, inverse_duration: float, out: np.ndarray,
+    x0: int, y0: int, x1: int, y1: int,
+) -> None:
+    """``out`` = (sum of (t - t_start)) / (count * dT) on the box (0 where empty), from the flat
+    canvas ``sums`` / ``counts`` of the times since the anchor (``offset_s`` = anchor - window
+    start). Empty pixels hold exactly 0 in both, so 0 / 1 keeps them 0. Row by row on 1-D
+    slices, which the compiler vectorises (2-D indexing here ran 3x slower)."""
+    width = out.shape[1]
+    offset, scale, one = _F32(offset_s), _F32(inverse_duration), _F32(1.0)
+    flat_out = out.reshape(-1)
+    for y in range(y0, y1):
+        start, stop = y * width + x0, y * width + x1
+        row_sums, row_counts, row_out = sums[start:stop], counts[start:stop], flat_out[start:stop]
+        for i in range(stop - start):
+            count = row_counts[i]
+            row_out[i] = (count * offset + row_sums[i]) * scale / max(count, one)

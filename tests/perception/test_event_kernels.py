@@ -1,0 +1,99 @@
+"""The compiled timestamp-image loops against plain numpy formulations of the same arithmetic."""
+
+import numpy as np
+import pytest
+
+from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed
+from legged_catch.perception.events import make_event_packet
+from legged_catch.perception.timestamp_image import TimestampImager, constant_rate
+
+from .scenes import TEST_CAMERA
+
+WIDTH, HEIGHT = TEST_CAMERA.width + 40, TEST_CAMERA.height + 40
+
+
+def numpy_projection(sensor_pixel, t_us, t_mid_us, rate, homography):
+    """Flat canvas pixel of each event by the same float32 steps, written with numpy arrays."""
+    bearings = TEST_CAMERA.normalised_lookup[sensor_pixel]
+    xn, yn = bearings[:, 0], bearings[:, 1]
+    dt = (t_us - t_mid_us).astype(np.float32) * np.float32(1e-6)
+    wx, wy, wz = rate
+    gx = (yn * -wz + wy) * dt + xn
+    gy = (xn * wz - wx) * dt + yn
+    gz = (yn * wx - xn * wy) * dt + np.float32(1.0)
+    h = homography
+    z = gx * h[2, 0] + gy * h[2, 1] + gz * h[2, 2]
+    u = np.rint((gx * h[0, 0] + gy * h[0, 1] + gz * h[0, 2]) / z)
+    v = np.rint((gx * h[1, 0] + gy * h[1, 1] + gz * h[1, 2]) / z)
+    inside = (u >= 0) & (u < WIDTH) & (v >= 0) & (v < HEIGHT)
+    return np.where(inside, v.astype(np.int64) * WIDTH + u.astype(np.int64), WIDTH * HEIGHT), inside, u, v
+
+
+def events(n, seed=0):
+    rng = np.random.default_rng(seed)
+    sensor_pixel = rng.integers(0, TEST_CAMERA.width * TEST_CAMERA.height, n).astype(np.intp)
+    t_us = np.sort(rng.integers(0, 5000, n)).astype(np.int64)
+    return sensor_pixel, t_us
+
+
+def canvas_homography(shift_px: float) -> np.ndarray:
+    c = TEST_CAMERA
+    return np.array([[c.fx, 0.0, c.cx + shift_px], [0.0, c.fy, c.cy + 20.0], [0.0, 0.0, 1.0]], dtype=np.float32)
+
+
+@pytest.mark.parametrize("shift_px", [20.0, 200.0])  # 200: many events fall off the canvas
+def test_projection_matches_numpy_and_accumulates(shift_px):
+    sensor_pixel, t_us = events(5000)
+    rate, h = np.array([0.3, -0.8, 0.5], dtype=np.float32), canvas_homography(shift_px)
+    sums, counts = np.zeros(WIDTH * HEIGHT + 1, np.float32), np.zeros(WIDTH * HEIGHT + 1, np.float32)
+    pixel, seconds = np.empty(t_us.size, np.intp), np.empty(t_us.size, np.float32)
+    x0, y0, x1, y1, occupied = project_and_add(
+        sensor_pixel, t_us, 2500, TEST_CAMERA.normalised_lookup[:, 0].copy(), TEST_CAMERA.normalised_lookup[:, 1].copy(),
+        rate, h, -1000, WIDTH, HEIGHT, sums, counts, pixel, seconds,
+    )
+    expected, inside, u, v = numpy_projection(sensor_pixel, t_us, 2500, rate, h)
+    assert np.array_equal(pixel, expected)
+    assert (x0, y0, x1, y1) == (u[inside].min(), v[inside].min(), u[inside].max() + 1, v[inside].max() + 1)
+    assert occupied == np.unique(expected[inside]).size == np.count_nonzero(counts[:-1])
+    assert np.array_equal(counts, np.bincount(expected, minlength=counts.size).astype(np.float32))
+    np.testing.assert_allclose(seconds, (t_us + 1000) * 1e-6, rtol=1e-6)
+    np.testing.assert_allclose(sums, np.bincount(expected, weights=seconds, minlength=sums.size), rtol=1e-5, atol=1e-7)
+    # Removing every event leaves an exactly empty canvas and reports each emptied pixel once.
+    assert remove_placed(pixel, seconds, sums, counts) == occupied
+    assert not counts.any() and not sums.any()
+
+
+def test_normalise_window_is_the_mean_time_since_the_window_start():
+    rng = np.random.default_rng(1)
+    counts = np.zeros(WIDTH * HEIGHT + 1, np.float32)
+    occupied = rng.random(WIDTH * HEIGHT) < 0.3
+    counts[:-1][occupied] = rng.integers(1, 5, occupied.sum())
+    sums = (counts * rng.random(counts.size) * 0.03).astype(np.float32)  # seconds since the anchor
+    sums[-1] = counts[-1] = 0
+    out = np.zeros((HEIGHT, WIDTH), np.float32)
+    box = (10, 20, WIDTH - 30, HEIGHT - 5)
+    normalise_window(sums, counts, 0.004, 1.0 / 0.035, out, *box)
+    c, s = counts[:-1].reshape(HEIGHT, WIDTH), sums[:-1].reshape(HEIGHT, WIDTH)
+    expected = np.where(c > 0, (s + c * 0.004) / np.maximum(c, 1) / 0.035, 0.0)
+    inner = (slice(box[1], box[3]), slice(box[0], box[2]))
+    np.testing.assert_allclose(out[inner], expected[inner], rtol=1e-5, atol=1e-6)
+    outer = np.ones_like(out, dtype=bool)
+    outer[inner] = False
+    assert not out[outer].any()  # nothing written outside the box
+
+
+def test_imager_box_holds_every_event_and_occupancy_stays_exact():
+    """Across adds, expiry and a re-anchoring, the imager's occupied box and count match a recount."""
+    sensor_pixel, t_us = events(20000, seed=2)
+    t_us = np.sort(np.random.default_rng(3).integers(0, 60_000, t_us.size)).astype(np.int64)
+    x, y = sensor_pixel % TEST_CAMERA.width, sensor_pixel // TEST_CAMERA.width
+    imager = TimestampImager(TEST_CAMERA, max_anchor_angle_rad=0.02)
+    angle = constant_rate(np.array([0.2, -0.5, 0.1]), 0)
+    for t_end in range(5000, 60_001, 5000):
+        chosen = (t_us > t_end - 5000) & (t_us <= t_end)
+        imager.add(make_event_packet(x[chosen], y[chosen], t_us[chosen], np.ones(chosen.sum()), TEST_CAMERA.width, TEST_CAMERA.height), angle)
+        image = imager.image(t_end - 20_000, t_end, angle(np.array([t_end]))[0])
+        rows, columns = np.nonzero(image.count)
+        x0, y0, x1, y1 = image.box
+        assert x0 <= columns.min() and columns.max() < x1 and y0 <= rows.min() and rows.max() < y1
+        assert image.mean_of_occupied == pytest.approx(image.normalised_t[image.count > 0].mean(), rel=1e-5)
