@@ -18,6 +18,8 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 from sklearn.cluster import DBSCAN
 
+from legged_catch.perception.segmentation import Foreground
+
 
 @dataclass(frozen=True)
 class ClusteringConfig:
@@ -100,9 +102,11 @@ class Components:
     pixel_component: np.ndarray  # (P,) index into the K components
 
 
-def find_components(mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, max_components: int) -> Components | None:
-    """Label ``mask`` (8-connected) on the crop that holds its foreground; None when empty."""
-    left, top, width, height = cv2.boundingRect(mask)
+def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarray, max_components: int) -> Components | None:
+    """Label the foreground's mask (8-connected) on the crop that holds its pixels; ``flow_u``,
+    ``flow_v`` cover the foreground's box. Coordinates are the image's. None when empty."""
+    mask = foreground.mask
+    left, top, width, height = cv2.boundingRect(mask) if mask.size else (0, 0, 0, 0)
     if width == 0 or height == 0:
         return None
     crop = (slice(top, top + height), slice(left, left + width))
@@ -119,11 +123,14 @@ def find_components(mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_
     def component_mean(image: np.ndarray) -> np.ndarray:
         return np.bincount(component, weights=image[crop][ys, xs], minlength=keep.size) / sizes
 
-    x0, y0 = stats[keep, cv2.CC_STAT_LEFT] + left, stats[keep, cv2.CC_STAT_TOP] + top
-    rects = np.column_stack([x0, y0, x0 + stats[keep, cv2.CC_STAT_WIDTH], y0 + stats[keep, cv2.CC_STAT_HEIGHT]]).astype(float)
+    x0, y0 = foreground.origin[0] + left, foreground.origin[1] + top  # the crop in the image
+    rects = np.column_stack([
+        stats[keep, cv2.CC_STAT_LEFT] + x0, stats[keep, cv2.CC_STAT_TOP] + y0,
+        stats[keep, cv2.CC_STAT_LEFT] + x0 + stats[keep, cv2.CC_STAT_WIDTH], stats[keep, cv2.CC_STAT_TOP] + y0 + stats[keep, cv2.CC_STAT_HEIGHT],
+    ]).astype(float)
     return Components(
-        rects=rects, flows=np.column_stack([component_mean(flow_u), component_mean(flow_v)]), rhos=component_mean(rho),
-        sizes=sizes, pixel_xy=np.column_stack([xs + left, ys + top]), pixel_component=component,
+        rects=rects, flows=np.column_stack([component_mean(flow_u), component_mean(flow_v)]), rhos=component_mean(foreground.rho),
+        sizes=sizes, pixel_xy=np.column_stack([xs + x0, ys + y0]), pixel_component=component,
     )
 
 
@@ -159,11 +166,10 @@ def _box(components: Components, members: np.ndarray) -> ObjectBox:
     )
 
 
-def detect_objects(
-    mask: np.ndarray, rho: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, config: ClusteringConfig
-) -> list[ObjectBox]:
-    """Cluster the blobs of ``mask`` and return their boxes, largest rotated rect first."""
-    components = find_components(mask, rho, flow_u, flow_v, config.max_components)
+def detect_objects(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarray, config: ClusteringConfig) -> list[ObjectBox]:
+    """Cluster the foreground's blobs and return their boxes (image coordinates), largest
+    rotated rect first; ``flow_u``, ``flow_v`` cover the foreground's box."""
+    components = find_components(foreground, flow_u, flow_v, config.max_components)
     if components is None:
         return []
     labels = cluster_components(components, config)

@@ -14,6 +14,8 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
+from legged_catch.perception.segmentation import Foreground
+
 
 @dataclass(frozen=True)
 class FlowConfig:
@@ -74,21 +76,21 @@ def lucas_kanade(previous: np.ndarray, current: np.ndarray, config: FlowConfig) 
     return _box(u, config.postfilter_px), _box(v, config.postfilter_px)
 
 
-def foreground_flow(
-    previous: np.ndarray, current: np.ndarray, mask: np.ndarray, config: FlowConfig
-) -> tuple[np.ndarray, np.ndarray]:
-    """Full-size flow images that are zero outside the foreground box of ``mask``."""
-    flow_u = np.zeros(mask.shape, dtype=np.float32)
-    flow_v = np.zeros(mask.shape, dtype=np.float32)
-    box = foreground_box(mask, config.roi_std)
+def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreground, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Flow (u, v) on the foreground's box (arrays shaped like its mask) from the whole images
+    ``previous`` and ``current``; zero outside the mean +- k std box of the moving pixels."""
+    flow_u = np.zeros(foreground.mask.shape, dtype=np.float32)
+    flow_v = np.zeros(foreground.mask.shape, dtype=np.float32)
+    box = foreground_box(foreground.mask, config.roi_std) if foreground.mask.size else None
     if box is None:
         return flow_u, flow_v
-    x0, y0, x1, y1 = box
+    left, top = foreground.origin
+    x0, y0, x1, y1 = box[0] + left, box[1] + top, box[2] + left, box[3] + top  # in the images
     m = config.margin_px
-    height, width = mask.shape
+    height, width = current.shape
     cx0, cy0, cx1, cy1 = max(0, x0 - m), max(0, y0 - m), min(width, x1 + m), min(height, y1 + m)
     u, v = lucas_kanade(previous[cy0:cy1, cx0:cx1], current[cy0:cy1, cx0:cx1], config)
     inner = (slice(y0 - cy0, y1 - cy0), slice(x0 - cx0, x1 - cx0))
-    flow_u[y0:y1, x0:x1] = u[inner]
-    flow_v[y0:y1, x0:x1] = v[inner]
+    flow_u[box[1] : box[3], box[0] : box[2]] = u[inner]
+    flow_v[box[1] : box[3], box[0] : box[2]] = v[inner]
     return flow_u, flow_v

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
 from legged_catch.perception.acceptance import AcceptanceConfig, rejection_reason
@@ -161,17 +160,17 @@ class Frontend:
         """Ball centre in the camera frame at ``t_end``, or None."""
         config = self.config
         gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
-        mask, rho = moving_mask(image, gyro, config.segmentation)
+        foreground = moving_mask(image, gyro, config.segmentation)
         # Flow compares two images of one frame; after a re-anchoring (rare) there is none.
         same_frame = self._previous_image is not None and self._previous_image.frame_id == image.frame_id
         previous = self._previous_image.normalised_t if same_frame else image.normalised_t
         self._previous_image = image
-        if cv2.countNonZero(mask) == 0:
+        if not foreground.any():
             self.last_boxes = []
             return None
-        flow_u, flow_v = foreground_flow(previous, image.normalised_t, mask, self._flow)
+        flow_u, flow_v = foreground_flow(previous, image.normalised_t, foreground, self._flow)
         # Boxes are found in the image's (anchor) frame and measured in the current camera.
-        self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(mask, rho, flow_u, flow_v, self._clustering)]
+        self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(foreground, flow_u, flow_v, self._clustering)]
         if not self.last_boxes:
             return None
         return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, self._depth)

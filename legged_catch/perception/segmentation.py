@@ -55,9 +55,45 @@ def rho_threshold(config: SegmentationConfig, gyro_rad_s: np.ndarray) -> float:
     return min(config.theta0 + config.theta1 * float(np.linalg.norm(gyro_rad_s)), config.theta_max)
 
 
-def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> tuple[np.ndarray, np.ndarray]:
-    """uint8 mask (1 = independently moving) and the smoothed rho it was thresholded from, taken
-    on the box that holds the mask (0 elsewhere: only the mask's pixels are read downstream).
+@dataclass(frozen=True)
+class Foreground:
+    """The moving pixels of one image, on the box that holds them.
+
+    ``mask`` (uint8, 1 = moving) and ``rho`` (float32, smoothed; read only where the mask is
+    set) cover the image pixels x0 <= x < x0 + w, y0 <= y < y0 + h; nothing outside moves. Kept
+    cropped because the ball is a few hundred pixels of a 400 k pixel canvas: full-size
+    arrays passed from stage to stage cost more than the work on the ball.
+    """
+
+    mask: np.ndarray
+    rho: np.ndarray
+    origin: tuple[int, int]  # (x0, y0) of the box in the image
+    image_shape: tuple[int, int]  # (height, width) of the image
+
+    @classmethod
+    def from_image(cls, mask: np.ndarray, rho: np.ndarray) -> "Foreground":
+        """A foreground given as whole-image arrays."""
+        if mask.shape != rho.shape:
+            raise ValueError(f"mask and rho differ in shape: {mask.shape} vs {rho.shape}")
+        return cls(mask, rho, (0, 0), mask.shape)
+
+    @classmethod
+    def empty(cls, image_shape: tuple[int, int]) -> "Foreground":
+        return cls(np.zeros((0, 0), np.uint8), np.zeros((0, 0), np.float32), (0, 0), image_shape)
+
+    def any(self) -> bool:
+        return self.mask.size > 0 and cv2.countNonZero(self.mask) > 0
+
+    def full_mask(self) -> np.ndarray:
+        """The mask as a whole-image array (for plots and tests)."""
+        full = np.zeros(self.image_shape, dtype=np.uint8)
+        x0, y0 = self.origin
+        full[y0 : y0 + self.mask.shape[0], x0 : x0 + self.mask.shape[1]] = self.mask
+        return full
+
+
+def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> Foreground:
+    """The independently moving pixels of ``image`` (mask and smoothed rho) on their box.
 
     Smoothing and thresholding run on T / dT itself: rho is T / dT minus a constant, so the
     Gaussian of rho is the rho of the Gaussian, and ``rho > theta`` is a threshold on T / dT.
@@ -67,8 +103,6 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
     """
     normalised = image.normalised_t
     height, width = normalised.shape
-    mask = np.zeros(normalised.shape, dtype=np.uint8)
-    rho = np.zeros(normalised.shape, dtype=np.float32)  # calloc: pages outside the box are never touched
     # Pixels farther than the Gaussian's reach from every occupied pixel smooth to exactly 0 and
     # never pass the (positive) threshold, and the clean-up reaches a margin beyond the pixels
     # that pass: the occupied box grown by both is all this can read or change.
@@ -79,25 +113,24 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         x0, y0, x1, y1 = image.box
         x0, y0, x1, y1 = max(0, x0 - grow), max(0, y0 - grow), min(width, x1 + grow), min(height, y1 + grow)
         if x1 <= x0 or y1 <= y0:
-            return mask, rho
-    region = (slice(y0, y1), slice(x0, x1))
-    smoothed = normalised[region]
+            return Foreground.empty(normalised.shape)
+    region = normalised[y0:y1, x0:x1]
+    smoothed = region
     if config.smoothing_px > 1:
         # The region's edges are the image's (replicated, as for the whole image) or lie beyond
         # the Gaussian's reach from any occupied pixel (zeros, which replicate as zeros).
         size = (config.smoothing_px, config.smoothing_px)
-        smoothed = cv2.GaussianBlur(smoothed, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
+        smoothed = cv2.GaussianBlur(region, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
     above = np.greater(smoothed, threshold).view(np.uint8)
     left, top, box_width, box_height = cv2.boundingRect(above)
-    if box_width and box_height:
-        margin = config.margin_px
-        rows = slice(max(0, top - margin), top + box_height + margin)
-        columns = slice(max(0, left - margin), left + box_width + margin)
-        cleaned = clean_mask(above[rows, columns], normalised[region][rows, columns] > threshold, config)
-        mask[region][rows, columns] = cleaned
-        image.rho_of(smoothed[rows, columns], out=rho[region][rows, columns])
-    return mask, rho
+    if not (box_width and box_height):
+        return Foreground.empty(normalised.shape)
+    margin = config.margin_px
+    rows = slice(max(0, top - margin), top + box_height + margin)
+    columns = slice(max(0, left - margin), left + box_width + margin)
+    mask = clean_mask(above[rows, columns], region[rows, columns] > threshold, config)
+    return Foreground(mask, image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
 
 
 def clean_mask(mask: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:

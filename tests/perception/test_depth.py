@@ -7,6 +7,7 @@ import pytest
 from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.clustering import ClusteringConfig, detect_objects
 from legged_catch.perception.depth import DepthConfig, ball_in_camera
+from legged_catch.perception.segmentation import Foreground
 
 CAMERA = CameraModel(640, 480, 590.0, 590.0, 320.0, 240.0)
 DIAMETER = 0.10
@@ -33,7 +34,7 @@ def sphere_mask(centres: list[np.ndarray]) -> np.ndarray:
 def box_of(mask: np.ndarray, flow_px: tuple[float, float]):
     flow_u = np.full(mask.shape, flow_px[0], np.float32)
     flow_v = np.full(mask.shape, flow_px[1], np.float32)
-    (box,) = detect_objects(mask, np.zeros(mask.shape, np.float32), flow_u, flow_v, ClusteringConfig())
+    (box,) = detect_objects(Foreground.from_image(mask, np.zeros(mask.shape, np.float32)), flow_u, flow_v, ClusteringConfig())
     return box
 
 

@@ -12,7 +12,7 @@ from legged_catch.perception.clustering import (
     rect_gaps,
 )
 from legged_catch.perception.flow import FlowConfig, foreground_flow
-from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
+from legged_catch.perception.segmentation import Foreground, SegmentationConfig, moving_mask
 from legged_catch.perception.timestamp_image import mean_timestamp_image
 from tests.perception.scenes import TEST_CAMERA, WINDOW_US, window
 
@@ -26,9 +26,9 @@ def _boxes(scene, events, t_end_us):
     for t in (t_end_us - STEP_US, t_end_us):
         image = mean_timestamp_image(window(events, t), TEST_CAMERA, gyro, t - WINDOW_US, t)
         images.append(image.mean_t_s / image.duration_s)
-    mask, rho = moving_mask(image, gyro, SegmentationConfig())
-    flow_u, flow_v = foreground_flow(images[0], images[1], mask, FlowConfig())
-    return detect_objects(mask, rho, flow_u, flow_v, ClusteringConfig())
+    foreground = moving_mask(image, gyro, SegmentationConfig())
+    flow_u, flow_v = foreground_flow(images[0], images[1], foreground, FlowConfig())
+    return detect_objects(foreground, flow_u, flow_v, ClusteringConfig())
 
 
 @pytest.mark.parametrize("scene_name", ["static_disc", "rotating_disc"])
@@ -66,7 +66,7 @@ def test_far_blobs_with_different_motion_stay_apart():
     mask[80:100, 120:150] = 1  # far away: its own object
     flow = np.zeros(mask.shape, np.float32)
     rho = np.full(mask.shape, 0.3, np.float32)
-    boxes = detect_objects(mask, rho, flow, flow, ClusteringConfig())
+    boxes = detect_objects(Foreground.from_image(mask, rho), flow, flow, ClusteringConfig())
     assert len(boxes) == 2
     assert boxes[0].bounds == (120, 80, 150, 100)
     assert boxes[1].bounds == (10, 10, 30, 20)
@@ -76,14 +76,15 @@ def test_far_blobs_with_different_motion_stay_apart():
 def test_empty_mask_gives_no_boxes():
     mask = np.zeros((60, 80), np.uint8)
     zeros = np.zeros(mask.shape, np.float32)
-    assert detect_objects(mask, zeros, zeros, zeros, ClusteringConfig()) == []
+    assert detect_objects(Foreground.from_image(mask, zeros), zeros, zeros, ClusteringConfig()) == []
+    assert detect_objects(Foreground.empty(mask.shape), zeros[:0, :0], zeros[:0, :0], ClusteringConfig()) == []
 
 
 def test_single_component_matches_dbscan():
     mask = np.zeros((40, 40), np.uint8)
     mask[5:15, 5:15] = 1
     zeros = np.zeros(mask.shape, np.float32)
-    components = find_components(mask, zeros, zeros, zeros, max_components=64)
+    components = find_components(Foreground.from_image(mask, zeros), zeros, zeros, max_components=64)
     assert cluster_components(components, ClusteringConfig()).tolist() == [0]
     assert cluster_components(components, ClusteringConfig(min_samples=2)).tolist() == [-1]
 

@@ -4,6 +4,7 @@ import cv2
 import numpy as np
 
 from legged_catch.perception.flow import FlowConfig, foreground_box, foreground_flow, lucas_kanade
+from legged_catch.perception.segmentation import Foreground
 
 
 def _blob(shape, centre, sigma=6.0):
@@ -25,7 +26,7 @@ def test_foreground_flow_is_zero_outside_the_box():
     previous, current = _blob(shape, (100.0, 100.0)), _blob(shape, (101.0, 100.0))
     mask = np.zeros(shape, np.uint8)
     cv2.circle(mask, (100, 100), 8, 1, -1)
-    u, v = foreground_flow(previous, current, mask, FlowConfig())
+    u, v = foreground_flow(previous, current, Foreground.from_image(mask, np.zeros(shape, np.float32)), FlowConfig())
     x0, y0, x1, y1 = foreground_box(mask, FlowConfig().roi_std)
     assert x0 <= 92 and x1 >= 109 and y0 <= 92 and y1 >= 109
     assert np.all(u[:, x1:] == 0) and np.all(u[:y0] == 0)

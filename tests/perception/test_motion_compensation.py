@@ -37,9 +37,9 @@ def test_compensated_background_leaves_no_moving_pixels(rotating_background):
     scene, events = rotating_background
     gyro = np.asarray(scene.gyro_rad_s)
     image = mean_timestamp_image(window(events, 50_000), TEST_CAMERA, gyro, 50_000 - WINDOW_US, 50_000)
-    mask, _ = moving_mask(image, gyro, SegmentationConfig())
+    mask = moving_mask(image, gyro, SegmentationConfig()).full_mask()
     raw = mean_timestamp_image(window(events, 50_000), TEST_CAMERA, np.zeros(3), 50_000 - WINDOW_US, 50_000)
-    raw_mask, _ = moving_mask(raw, np.zeros(3), SegmentationConfig())
+    raw_mask = moving_mask(raw, np.zeros(3), SegmentationConfig()).full_mask()
     assert mask.mean() < 0.002
     assert raw_mask.mean() > 10 * max(mask.mean(), 1e-5)
 
