@@ -17,25 +17,26 @@ _F32 = np.float32
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def project_and_add(
-    sensor_pixel: np.ndarray, t_us: np.ndarray, t_mid_us: int, bearing_x: np.ndarray, bearing_y: np.ndarray,
+    x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t_mid_us: int, bearings: np.ndarray, sensor_width: int,
     rate: np.ndarray, homography: np.ndarray, anchor_t_us: int, canvas_width: int, canvas_height: int,
     sums: np.ndarray, counts: np.ndarray, canvas_pixel: np.ndarray, seconds: np.ndarray,
 ) -> tuple[int, int, int, int, int]:
     """Rotate each event's bearing into the anchor frame, project it into the canvas and add it.
 
-    The rotation is the batch's (``homography`` = K_canvas R, float32 3x3) corrected to first
-    order by ``rate`` (rad/s, float32) for the event's offset from ``t_mid_us``. Writes each
-    event's flat canvas pixel (``canvas_width * canvas_height`` when outside) and its seconds
-    since the anchor, adds both to ``sums`` / ``counts``, and returns the box (x0, y0, x1, y1,
-    end exclusive; empty: x0 >= x1) of the events inside and how many pixels they occupied anew. Gathers, arithmetic and scatters run
+    ``bearings`` (sensor pixels, 2) holds the undistorted normalised x, y of each sensor pixel
+    (row-major, ``sensor_width`` per row). The rotation is the batch's (``homography`` =
+    K_canvas R, float32 3x3) corrected to first order by ``rate`` (rad/s, float32) for the
+    event's offset from ``t_mid_us``. Writes each event's flat canvas pixel (``canvas_width *
+    canvas_height`` when outside) and its seconds since the anchor, adds both to ``sums`` /
+    ``counts``, and returns the box (x0, y0, x1, y1, end exclusive; empty: x0 >= x1) of the
+    events inside and how many pixels they occupied anew. Gathers, arithmetic and scatters run
     as separate loops: interleaved, the random lookups stall the arithmetic (2.5x slower here).
     """
     n = t_us.size
     xs, ys = np.empty(n, dtype=np.float32), np.empty(n, dtype=np.float32)
     for i in range(n):
-        xs[i] = bearing_x[sensor_pixel[i]]
-    for i in range(n):
-        ys[i] = bearing_y[sensor_pixel[i]]
+        sensor_pixel = np.intp(y[i]) * sensor_width + np.intp(x[i])
+        xs[i], ys[i] = bearings[sensor_pixel, 0], bearings[sensor_pixel, 1]
     h = homography
     wx, wy, wz = rate[0], rate[1], rate[2]
     one, micro = _F32(1.0), _F32(1e-6)

@@ -96,7 +96,8 @@ class _Batch:
     """Events added together: their rotation is the batch's at its mid time, corrected to first
     order by the batch's mean rate for each event's offset from that time."""
 
-    sensor_pixel: np.ndarray  # (N,) intp flat sensor pixel, for re-anchoring
+    x: np.ndarray  # (N,) int16 sensor pixel column, kept for re-anchoring
+    y: np.ndarray  # (N,) int16 sensor pixel row
     t_us: np.ndarray  # (N,) int64
     t_mid_us: int
     angle: np.ndarray  # (3,) cumulative rotation vector at t_mid_us
@@ -110,7 +111,7 @@ class _Batch:
 
     def part(self, keep: np.ndarray | slice) -> "_Batch":
         """The events ``keep`` of this batch (its box kept: it still bounds them)."""
-        return _Batch(self.sensor_pixel[keep], self.t_us[keep], self.t_mid_us, self.angle, self.rate, self.canvas_pixel[keep], self.seconds[keep], self.box)
+        return _Batch(self.x[keep], self.y[keep], self.t_us[keep], self.t_mid_us, self.angle, self.rate, self.canvas_pixel[keep], self.seconds[keep], self.box)
 
 
 class TimestampImager:
@@ -141,8 +142,7 @@ class TimestampImager:
         # The anchor's rectified image: the camera's pinhole, padded on every side.
         self.canvas_camera = CameraModel(self._canvas_width, self._canvas_height, camera.fx, camera.fy, camera.cx + self.pad_px, camera.cy + self.pad_px)
         n_canvas = self._canvas_width * self._canvas_height
-        bearings = camera.normalised_lookup.reshape(-1, 2)  # undistorted normalised x, y per sensor pixel
-        self._bearing_x, self._bearing_y = np.ascontiguousarray(bearings[:, 0]), np.ascontiguousarray(bearings[:, 1])
+        self._bearings = np.ascontiguousarray(camera.normalised_lookup)  # undistorted normalised x, y per sensor pixel
         # float32 sums are exact for the counts; the times are seconds since the anchor, whose age
         # is bounded, so adding and removing them leaves errors far below a microsecond.
         self._sums = np.zeros(n_canvas + 1, dtype=np.float32)  # + one bin for outside
@@ -163,10 +163,7 @@ class TimestampImager:
             self._set_anchor(int(t[0]), first)
         span_s = (t[-1] - t[0]) * 1e-6
         rate = (last - first) / span_s if span_s > 0 else np.zeros(3)
-        pixel = events.y.astype(np.intp)  # intp: the lookups take it without conversion
-        pixel *= self.camera.width
-        pixel += events.x
-        batch = _Batch(pixel, t, int((t[0] + t[-1]) // 2), mid, rate)
+        batch = _Batch(events.x, events.y, t, int((t[0] + t[-1]) // 2), mid, rate)
         self._place_and_add(batch)
         if self.noise_filter.min_support > 0:
             batch = self._drop_isolated(batch)  # after all are added: they support each other
@@ -230,7 +227,7 @@ class TimestampImager:
         n = batch.t_us.size
         batch.canvas_pixel, batch.seconds = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.float32)
         x0, y0, x1, y1, newly_occupied = project_and_add(
-            batch.sensor_pixel, batch.t_us, batch.t_mid_us, self._bearing_x, self._bearing_y, batch.rate.astype(np.float32), h,
+            batch.x, batch.y, batch.t_us, batch.t_mid_us, self._bearings, self.camera.width, batch.rate.astype(np.float32), h,
             self._anchor_t_us, self._canvas_width, self._canvas_height, self._sums, self._counts, batch.canvas_pixel, batch.seconds,
         )
         batch.box = (x0, y0, x1, y1)

@@ -47,9 +47,9 @@ def test_projection_matches_numpy_and_accumulates(shift_px):
     rate, h = np.array([0.3, -0.8, 0.5], dtype=np.float32), canvas_homography(shift_px)
     sums, counts = np.zeros(WIDTH * HEIGHT + 1, np.float32), np.zeros(WIDTH * HEIGHT + 1, np.float32)
     pixel, seconds = np.empty(t_us.size, np.intp), np.empty(t_us.size, np.float32)
+    x, y = (sensor_pixel % TEST_CAMERA.width).astype(np.int16), (sensor_pixel // TEST_CAMERA.width).astype(np.int16)
     x0, y0, x1, y1, occupied = project_and_add(
-        sensor_pixel, t_us, 2500, TEST_CAMERA.normalised_lookup[:, 0].copy(), TEST_CAMERA.normalised_lookup[:, 1].copy(),
-        rate, h, -1000, WIDTH, HEIGHT, sums, counts, pixel, seconds,
+        x, y, t_us, 2500, TEST_CAMERA.normalised_lookup, TEST_CAMERA.width, rate, h, -1000, WIDTH, HEIGHT, sums, counts, pixel, seconds,
     )
     expected, inside, u, v = numpy_projection(sensor_pixel, t_us, 2500, rate, h)
     assert np.array_equal(pixel, expected)
