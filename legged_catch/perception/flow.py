@@ -3,8 +3,8 @@
 OpenCV's headless build has no dense LK (``cv2.optflow`` is contrib only), and Farneback / DIS
 want 8-bit images, so the classic single-scale LK is written here with box filters: pre-smooth
 both images, sum the structure tensor and the temporal terms over a window, solve the 2x2
-system per pixel and smooth the result. Only a box of mean +- k std of the foreground pixels is
-processed, which keeps the cost independent of the image size.
+system per pixel and smooth the result. Only the moving pixels inside a box of mean +- k std of
+them get a flow, which keeps the cost independent of the image size.
 """
 
 from __future__ import annotations
@@ -76,21 +76,38 @@ def lucas_kanade(previous: np.ndarray, current: np.ndarray, config: FlowConfig) 
     return _box(u, config.postfilter_px), _box(v, config.postfilter_px)
 
 
-def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreground, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Flow (u, v) on the foreground's box (arrays shaped like its mask) from the whole images
-    ``previous`` and ``current``; zero outside the mean +- k std box of the moving pixels."""
-    flow_u = np.zeros(foreground.mask.shape, dtype=np.float32)
-    flow_v = np.zeros(foreground.mask.shape, dtype=np.float32)
-    box = foreground_box(foreground.mask, config.roi_std) if foreground.mask.size else None
-    if box is None:
-        return flow_u, flow_v
-    left, top = foreground.origin
-    x0, y0, x1, y1 = box[0] + left, box[1] + top, box[2] + left, box[3] + top  # in the images
+def _flow_inside(previous: np.ndarray, current: np.ndarray, x0: int, y0: int, x1: int, y1: int, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Flow on the image box [x0, x1) x [y0, y1), from a crop that holds every pixel the filters
+    reach from it (the flow there is the whole image's)."""
     m = config.margin_px
     height, width = current.shape
     cx0, cy0, cx1, cy1 = max(0, x0 - m), max(0, y0 - m), min(width, x1 + m), min(height, y1 + m)
     u, v = lucas_kanade(previous[cy0:cy1, cx0:cx1], current[cy0:cy1, cx0:cx1], config)
     inner = (slice(y0 - cy0, y1 - cy0), slice(x0 - cx0, x1 - cx0))
-    flow_u[box[1] : box[3], box[0] : box[2]] = u[inner]
-    flow_v[box[1] : box[3], box[0] : box[2]] = v[inner]
+    return u[inner], v[inner]
+
+
+def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreground, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Flow (u, v) at the moving pixels inside the mean +- k std box of them (zero elsewhere in
+    the box and outside it), from the whole images ``previous`` and ``current``; arrays shaped
+    like the foreground's mask (only its pixels are read downstream).
+
+    Where the moving pixels are a few blobs spread over a large box (sparse scenes), the flow is
+    taken on each blob's rectangle instead of the whole box: the same values at those pixels
+    for a fraction of the area."""
+    flow_u = np.zeros(foreground.mask.shape, dtype=np.float32)
+    flow_v = np.zeros(foreground.mask.shape, dtype=np.float32)
+    box = foreground_box(foreground.mask, config.roi_std) if foreground.mask.size else None
+    if box is None:
+        return flow_u, flow_v
+    bx0, by0, bx1, by1 = box
+    n_blobs, _, stats, _ = cv2.connectedComponentsWithStats(foreground.mask[by0:by1, bx0:bx1], connectivity=8)
+    rects = [(bx0 + x, by0 + y, bx0 + x + w, by0 + y + h) for x, y, w, h in stats[1:n_blobs, :4]]  # in the mask
+    margin = 2 * config.margin_px
+    if sum((x1 - x0 + margin) * (y1 - y0 + margin) for x0, y0, x1, y1 in rects) >= (bx1 - bx0 + margin) * (by1 - by0 + margin):
+        rects = [box]
+    left, top = foreground.origin
+    for x0, y0, x1, y1 in rects:
+        u, v = _flow_inside(previous, current, x0 + left, y0 + top, x1 + left, y1 + top, config)
+        flow_u[y0:y1, x0:x1], flow_v[y0:y1, x0:x1] = u, v
     return flow_u, flow_v

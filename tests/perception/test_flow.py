@@ -35,3 +35,22 @@ def test_foreground_flow_is_zero_outside_the_box():
 
 def test_foreground_box_of_empty_mask_is_none():
     assert foreground_box(np.zeros((10, 10), np.uint8), 2.5) is None
+
+
+def test_flow_on_blob_rectangles_equals_flow_on_the_whole_box():
+    """Two blobs far apart: the flow at their pixels is the flow of the whole foreground box."""
+    shape = (240, 320)
+    previous = _blob(shape, (60.0, 60.0)) + _blob(shape, (250.0, 180.0))
+    current = _blob(shape, (61.0, 60.5)) + _blob(shape, (249.0, 180.0))
+    mask = np.zeros(shape, np.uint8)
+    cv2.circle(mask, (60, 60), 5, 1, -1)
+    cv2.circle(mask, (250, 180), 5, 1, -1)
+    u, v = foreground_flow(previous, current, Foreground.from_image(mask, np.zeros(shape, np.float32)), FlowConfig())
+    x0, y0, x1, y1 = foreground_box(mask, FlowConfig().roi_std)
+    whole_u, whole_v = lucas_kanade(previous, current, FlowConfig())
+    inside = np.zeros(shape, bool)
+    inside[y0:y1, x0:x1] = True
+    moving = (mask > 0) & inside
+    np.testing.assert_allclose(u[moving], whole_u[moving], atol=1e-5)
+    np.testing.assert_allclose(v[moving], whole_v[moving], atol=1e-5)
+    assert abs(u[60, 60] - 1.0) < 0.2 and abs(u[180, 250] + 1.0) < 0.2
