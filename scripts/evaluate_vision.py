@@ -30,6 +30,7 @@ from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.noise import NoiseFilterConfig
+from legged_catch.perception.throw import ThrowConfig
 from legged_catch.perception.trajectory import RansacConfig
 
 MIN_SPEED = 5.0
@@ -52,7 +53,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--throws-per-cell", type=int, default=2, help="simulated throws per grid cell")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first throw")
     parser.add_argument("--data", type=Path, default=None, help="evaluate these recordings instead of simulating")
-    parser.add_argument("--rate-hz", type=float, default=100.0, help="frontend update rate (paper: 100 Hz)")
+    parser.add_argument("--rate-hz", type=float, default=100.0, help="frontend update rate (paper: 100 Hz; its public code: 200 Hz)")
     parser.add_argument("--json", type=Path, default=None, help="write per-throw results and the table here")
     parser.add_argument("--refit", choices=("euclidean", "lambda"), default="euclidean", help="frontend trajectory refit metric (paper: euclidean)")
     parser.add_argument("--size-estimator", choices=("across_motion", "long_side", "short_side"), default=DepthConfig.size_estimator, help="ball size in the image (paper: long_side)")
@@ -72,6 +73,8 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--early-min-inliers", type=int, default=AcceptanceConfig.early_min_inliers, help="inliers an early fit needs")
     gates.add_argument("--early-min-span-s", type=float, default=AcceptanceConfig.early_min_span_s, help="time an early fit's inliers span")
     gates.add_argument("--noise-filter-support", type=int, default=NoiseFilterConfig.min_support, help="drop events with fewer events in their 8 neighbouring pixels (0: off; perception/noise.py)")
+    gates.add_argument("--min-points-for-fit", type=int, default=ThrowConfig.min_points_for_fit, help="detections of a throw before the first trajectory fit")
+    gates.add_argument("--median-window", type=int, default=ThrowConfig.median_window, help="published impacts the median runs over")
     gates.add_argument("--min-size-px", type=float, default=DepthConfig.min_size_px, help="smallest ball box (pixels at the reference focal length)")
     parser.add_argument("--lead-speed-min", type=float, default=10.0, help="report the lead of the first usable estimate over throws at least this fast, m/s")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
@@ -180,6 +183,10 @@ def main() -> None:
     acceptance = AcceptanceConfig(min_inliers=args.min_inliers, min_span_s=args.min_span_s, early_max_impact_sigma_m=args.early_max_impact_sigma_m,
                                   early_min_inliers=args.early_min_inliers, early_min_span_s=args.early_min_span_s)
     noise_filter = NoiseFilterConfig(min_support=args.noise_filter_support)
+    try:
+        throw = ThrowConfig(min_points_for_fit=args.min_points_for_fit, median_window=args.median_window)
+    except ValueError as error:
+        raise SystemExit(f"--min-points-for-fit / --median-window: {error}") from None
     source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, simulation_config(args), args.speed_min, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
@@ -190,7 +197,7 @@ def main() -> None:
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
         frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px,
-                                noise_filter)
+                                noise_filter, throw)
         result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:
@@ -244,7 +251,8 @@ def main() -> None:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz, "ego_motion_scale": args.ego_motion_scale, "seed": args.seed, "refit": args.refit,
-                   "size_estimator": args.size_estimator, "sigma_z2": args.sigma_z2, "centre": args.centre, "gravity_fit": vars(ballistic)}
+                   "size_estimator": args.size_estimator, "sigma_z2": args.sigma_z2, "centre": args.centre, "gravity_fit": vars(ballistic),
+                   "throw": vars(throw)}
         args.json.write_text(json.dumps(payload, indent=1))
         print(f"wrote {args.json}")
 

@@ -27,8 +27,17 @@ class ThrowConfig:
 
     reset_after_missed: int = 5
     max_points: int = 50
+    # 4: fewer detections first fit a few ms sooner and no better (docs/experiments/perception.md).
     min_points_for_fit: int = 4
     median_window: int = 3
+
+    def __post_init__(self) -> None:
+        if self.reset_after_missed < 1:
+            raise ValueError(f"reset_after_missed must be >= 1, got {self.reset_after_missed}")
+        if not 2 <= self.min_points_for_fit <= self.max_points:
+            raise ValueError(f"min_points_for_fit must be in [2, max_points={self.max_points}] (a parabola needs two points), got {self.min_points_for_fit}")
+        if self.median_window < 1:
+            raise ValueError(f"median_window must be >= 1, got {self.median_window}")
 
 
 class Detections(NamedTuple):

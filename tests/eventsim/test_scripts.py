@@ -26,6 +26,18 @@ def test_evaluate_vision_scores_stored_recordings(small_recording, tmp_path):
     assert len(payload["throws"]) == 1 and len(payload["cells"]) == 4
 
 
+def test_evaluate_vision_sets_the_throw_fit_and_refuses_a_bad_one(small_recording, tmp_path):
+    small_recording.save(tmp_path / "data" / "throw.npz")
+    _run("scripts/evaluate_vision.py", "--data", str(tmp_path / "data"), "--min-points-for-fit", "3", "--median-window", "1",
+         "--json", str(tmp_path / "vision.json"))
+    payload = json.loads((tmp_path / "vision.json").read_text())
+    assert payload["throw"]["min_points_for_fit"] == 3 and payload["throw"]["median_window"] == 1
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "scripts/evaluate_vision.py", "--data", str(tmp_path / "data"), "--min-points-for-fit", "1"],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode != 0 and "min_points_for_fit" in done.stderr and "Traceback" not in done.stderr
+
+
 def test_measure_ball_size_prints_the_distance_ratios(small_recording, tmp_path):
     small_recording.save(tmp_path / "data" / "throw.npz")
     out = _run("scripts/measure_ball_size.py", "--data", str(tmp_path / "data"))
