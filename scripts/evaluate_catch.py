@@ -29,7 +29,7 @@ from legged_catch.eventsim.camera import CameraConfig
 from legged_catch.eventsim.simulator import SimulationConfig
 from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.__main__ import parse_args as parse_onboard_args
-from legged_catch.onboard.__main__ import runner_config
+from legged_catch.onboard.__main__ import parse_rate_hz, runner_config
 from legged_catch.onboard.estimate_delay import MEASURED, parse_latency_ms
 from legged_catch.onboard.linear_policy import write_linear_policy
 from legged_catch.onboard.net_target import parse_optional_seconds
@@ -114,6 +114,8 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--latency-ms", type=_checked_by(parse_latency_ms), default="10",
                         help="the runner acts on each estimate this long after its update (robot time), or "
                              f"'{MEASURED}': after the update's measured wall time here (default 10, the paper's budget)")
+    parser.add_argument("--frontend-rate-hz", type=_checked_by(parse_rate_hz), default=None,
+                        help="the runner's estimator updates per second (default: the runner's, 100)")
     parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=None,
                         help="the runner's target strategy (default: the runner's; docs/onboard.md)")
     parser.add_argument("--refine-until-s", type=float, default=None,
@@ -221,7 +223,7 @@ def runner_stats(runner) -> dict | None:
 def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
     """The onboard runner's flags this evaluation sets (the rest keep the runner's defaults)."""
     flags = ["--estimate-latency-ms", args.latency_ms]
-    for flag, value in (("--strategy", args.strategy), ("--refine-until-s", args.refine_until_s),
+    for flag, value in (("--frontend-rate-hz", args.frontend_rate_hz), ("--strategy", args.strategy), ("--refine-until-s", args.refine_until_s),
                         ("--stable-latch-within-s", args.stable_latch_within_s),
                         ("--commit-time-to-impact-s", args.commit_time_to_impact_s),
                         ("--noise-filter-support", args.noise_filter_support)):
@@ -319,10 +321,11 @@ def main() -> int:
                                 BridgeConfig(answer_timeout_s=ANSWER_TIMEOUT_S, faults=faults))
         for aim in aims(args):
             results[aim] = run_aim(aim, args, bridge, robot, metadata, camera, announce, started)
+    onboard_args = parse_onboard_args(["--policy", str(policy_path), *runner_flags])
     report = {"policy": str(policy_path), "stand_in_policy": args.stand_in if stand_in else None,
-              "estimator": args.estimator, "events": args.events,
+              "estimator": args.estimator, "events": args.events, "frontend_rate_hz": onboard_args.frontend_rate_hz,
               "latency_ms": MEASURED if parse_latency_ms(args.latency_ms) is None else float(args.latency_ms),
-              "drop": args.drop, "jitter_ms": args.jitter_ms, "strategy": parse_onboard_args(["--policy", str(policy_path), *runner_flags]).strategy,
+              "drop": args.drop, "jitter_ms": args.jitter_ms, "strategy": onboard_args.strategy,
               "actuator": args.actuator, "camera_pitch_up_deg": camera.pitch_up_deg,
               "seed": args.seed, "aim": args.aim, "runner_args": list(runner_flags),
               "throws_per_bin": args.throws_per_bin,

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import signal
 import sys
 from pathlib import Path
@@ -59,6 +60,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         default=RunnerConfig.estimate_latency_s,
                         help="act on an estimate this long (robot time) after its update, or 'measured': after the "
                              "update's own wall time (for a lock-step simulator; default 0: at once, as on the robot)")
+    parser.add_argument("--frontend-rate-hz", type=parse_rate_hz, default=1.0 / RunnerConfig.frontend_period_s,
+                        help="estimator updates per second of robot time (default 100, the paper's rate)")
     parser.add_argument("--events", metavar="URI",
                         help=f"read events and IMU from this source instead of the robot's messages: {URI_FORMS} "
                              "(a recording is paced to real time)")
@@ -82,6 +85,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def parse_rate_hz(text: str) -> float:
+    """A positive, finite rate in Hz (argparse type)."""
+    try:
+        rate = float(text)
+    except ValueError:
+        rate = math.nan
+    if not (math.isfinite(rate) and rate > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number of updates per second, got {text!r}")
+    return rate
+
+
 def parse_offset(text: str) -> int | None:
     """``auto`` (None) or whole microseconds."""
     if text == "auto":
@@ -103,7 +117,7 @@ def runner_config(args: argparse.Namespace, camera: CameraModel | None = None,
                              stable_latch_within_s=args.stable_latch_within_s, refine_until_s=args.refine_until_s)
     return RunnerConfig(camera_width=camera.width, camera_height=camera.height, sensors_from_robot=not live,
                         T_base_camera=T_base_camera, events_timeout_s=args.events_timeout_s if live else None,
-                        estimate_latency_s=args.estimate_latency_s,
+                        estimate_latency_s=args.estimate_latency_s, frontend_period_s=1.0 / args.frontend_rate_hz,
                         target=TARGET_STRATEGIES[args.strategy].configure(target))
 
 

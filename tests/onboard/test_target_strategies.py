@@ -26,10 +26,14 @@ def test_the_command_line_picks_a_strategy_and_defaults_to_the_configs():
     assert config.target.refine_while_latched and config.target.preview_before_latch
     assert config.target.refine_until_s == 0.2 and config.estimate_latency_s == pytest.approx(0.0125)
     assert runner_config(parse_args(["--policy", "p.onnx", "--estimate-latency-ms", "measured"])).estimate_latency_s is None
+    assert runner_config(parse_args(["--policy", "p.onnx"])).frontend_period_s == pytest.approx(0.01)
+    assert runner_config(parse_args(["--policy", "p.onnx", "--frontend-rate-hz", "200"])).frontend_period_s == pytest.approx(0.005)
 
 
 @pytest.mark.parametrize("argv, message", [(["--strategy", "lunge"], "invalid choice: 'lunge'"),
-                                           (["--estimate-latency-ms", "-1"], "non-negative milliseconds or 'measured'")])
+                                           (["--estimate-latency-ms", "-1"], "non-negative milliseconds or 'measured'"),
+                                           (["--frontend-rate-hz", "0"], "must be a positive number of updates per second"),
+                                           (["--frontend-rate-hz", "nan"], "must be a positive number of updates per second")])
 def test_bad_choices_are_one_line_errors(capsys, argv, message):
     with pytest.raises(SystemExit):
         parse_args(["--policy", "p.onnx", *argv])
