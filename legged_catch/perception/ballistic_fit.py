@@ -11,6 +11,15 @@ synthetic lob whose ranges are all 8 % off the impact comes out right although m
 bias is kept (an arc that matches the bearings crosses the catching plane, near the camera,
 close to the true crossing), and on the simulated throws holding the bias at zero changes
 one throw in 240: the gain is the bearing weighting, not a scale from gravity.
+
+The solver is Gauss-Newton on the 7 unknowns (Levenberg-Marquardt damping after a step that
+does not lower the cost) with the robust loss folded into the normal equations as
+scipy.optimize.least_squares folds it into its Jacobian, compiled (numba), and it stops when
+the step left is 1e-4 of the fit's own standard deviation. It finds scipy's optimum at about a
+fifteenth of the CPU: on a problem of at most 151 x 7 scipy's 'trf' spends most of its 1.5 ms
+in its own per-iteration work, the same Gauss-Newton in numpy in tens of small array
+operations per iteration (0.35-0.6 ms), and 'lm' has no robust loss
+(docs/experiments/perception_realtime.md, session 12).
 """
 
 from __future__ import annotations
@@ -18,10 +27,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
+import numba
 import numpy as np
-from scipy.optimize import least_squares
 
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2
+
+_LINEAR, _SOFT_L1, _HUBER, _CAUCHY = range(4)
+# scipy.optimize.least_squares' robust losses, by name: codes of _loss.
+LOSSES: dict[str, int] = {"linear": _LINEAR, "soft_l1": _SOFT_L1, "huber": _HUBER, "cauchy": _CAUCHY}
+_EPS = float(np.finfo(float).eps)
 
 
 @dataclass(frozen=True)
@@ -34,6 +48,8 @@ class BallisticFitConfig:
     independent noise per detection: ``depth_noise_sigma`` (measured MAD 2.8 %, about 4 % std)
     for ranges that read closer than the fit and ``depth_far_sigma`` for those that read
     farther, since a fragment of the ball reads too small, hence too far (docs/experiments/perception.md).
+    The solver stops when the Gauss-Newton step left is under ``step_tolerance`` of the fit's own
+    standard deviation along it (the Newton decrement), or after ``max_evaluations`` of the cost.
     """
 
     enabled: bool = True
@@ -44,14 +60,15 @@ class BallisticFitConfig:
     loss: Literal["linear", "soft_l1", "huber", "cauchy"] = "soft_l1"
     loss_scale: float = 2.0  # residuals (in sigmas) beyond which the loss grows only linearly
     max_evaluations: int = 30
+    step_tolerance: float = 1e-4
 
     def __post_init__(self) -> None:
-        for name in ("bearing_sigma_px", "depth_noise_sigma", "depth_far_sigma", "depth_bias_sigma", "loss_scale"):
+        for name in ("bearing_sigma_px", "depth_noise_sigma", "depth_far_sigma", "depth_bias_sigma", "loss_scale", "step_tolerance"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
-        if self.loss not in ("linear", "soft_l1", "huber", "cauchy"):
-            raise ValueError(f"loss must be linear, soft_l1, huber or cauchy, got {self.loss!r}")
+        if self.loss not in LOSSES:
+            raise ValueError(f"loss must be one of {', '.join(LOSSES)}, got {self.loss!r}")
         if self.max_evaluations < 1:
             raise ValueError(f"max_evaluations must be >= 1, got {self.max_evaluations}")
 
@@ -95,8 +112,8 @@ def fit_ballistic(
     detections, seen by cameras with rotations ``rotations_wc`` (N, 3, 3) and centres
     ``camera_positions`` (N, 3); their bearings are the observations and their ranges the
     prior. None when there are fewer than 3 distinct times (bearings of two detections do not
-    fix a parabola), a detection lies behind its camera, or the solver fails
-    (reaching ``max_evaluations`` keeps the improved fit).
+    fix a parabola), a detection lies behind its camera or the start puts the ball behind one,
+    or the normal equations are singular (reaching ``max_evaluations`` keeps the improved fit).
     """
     tau, points = np.asarray(tau, dtype=float), np.asarray(points_world, dtype=float)
     rotations, positions = np.asarray(rotations_wc, dtype=float), np.asarray(camera_positions, dtype=float)
@@ -109,54 +126,133 @@ def fit_ballistic(
     observed = np.einsum("nji,nj->ni", rotations, points - positions)  # R^T (p - c): camera frame
     if not (observed[:, 2] > 0).all():
         return None
-    image_xy = observed[:, :2] / observed[:, 2:]
-    log_range = 0.5 * np.log(np.einsum("ni,ni->n", observed, observed))
-    gravity_term = 0.5 * np.asarray(gravity, dtype=float) * tau[:, None] ** 2 - positions
-    to_camera = np.ascontiguousarray(rotations.transpose(0, 2, 1))  # R^T: dq/dp0
-    n = tau.size
-    bearing_weight = focal_px / config.bearing_sigma_px
-    bias_weight = 1.0 / config.depth_bias_sigma
-    times = np.concatenate([np.repeat(tau, 2), tau])[:, None]
-    last = {}  # scipy asks for the Jacobian at the point whose residuals it just took: share the work
-
-    def evaluate(params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Camera-frame ball positions q, log ranges and the range weights (one-sided noise) at ``params``."""
-        if last.get("params") is None or not np.array_equal(last["params"], params):
-            relative = params[:3] + params[3:6] * tau[:, None] + gravity_term
-            q = np.matmul(to_camera, relative[:, :, None])[:, :, 0]
-            log_q = 0.5 * np.log(np.einsum("ni,ni->n", q, q))
-            weights = np.where(log_q + params[6] < log_range, 1.0 / config.depth_far_sigma, 1.0 / config.depth_noise_sigma)
-            last.update(params=params.copy(), state=(q, log_q, weights))
-        return last["state"]
-
-    def residuals(params: np.ndarray) -> np.ndarray:
-        q, log_q, weights = evaluate(params)
-        out = np.empty(3 * n + 1)
-        out[: 2 * n] = ((q[:, :2] / q[:, 2:] - image_xy) * bearing_weight).ravel()
-        out[2 * n : 3 * n] = (log_q + params[6] - log_range) * weights
-        out[3 * n] = params[6] * bias_weight
-        return out
-
-    def jacobian(params: np.ndarray) -> np.ndarray:
-        q, _, weights = evaluate(params)
-        inverse_z = 1.0 / q[:, 2]
-        # d(q_xy / q_z)/dq and d(log |q|)/dq, then dq/dp0 = R^T and dq/dv0 = tau R^T.
-        d_image = np.zeros((n, 2, 3))
-        d_image[:, 0, 0] = d_image[:, 1, 1] = inverse_z
-        d_image[:, :, 2] = -q[:, :2] * (inverse_z * inverse_z)[:, None]
-        out = np.zeros((3 * n + 1, 7))
-        out[: 2 * n, :3] = np.matmul(d_image, to_camera).reshape(2 * n, 3) * bearing_weight
-        d_log = q / np.einsum("ni,ni->n", q, q)[:, None]
-        out[2 * n : 3 * n, :3] = np.matmul(d_log[:, None, :], to_camera)[:, 0] * weights[:, None]
-        out[: 3 * n, 3:6] = out[: 3 * n, :3] * times
-        out[2 * n : 3 * n, 6] = weights
-        out[3 * n, 6] = bias_weight
-        return out
-
-    start = np.append(start, 0.0)  # no size bias
-    result = least_squares(residuals, start, jac=jacobian, loss=config.loss, f_scale=config.loss_scale, max_nfev=config.max_evaluations, x_scale="jac")
-    if result.status < 0 or not np.isfinite(result.x).all() or not (evaluate(result.x)[0][:, 2] > 0).all():
+    weights = np.array([focal_px / config.bearing_sigma_px, 1.0 / config.depth_noise_sigma, 1.0 / config.depth_far_sigma, 1.0 / config.depth_bias_sigma])
+    params, hessian = np.empty(7), np.empty((7, 7))
+    try:
+        if not _minimise(
+            np.append(start, 0.0), tau, observed[:, :2] / observed[:, 2:], 0.5 * np.log(np.einsum("ni,ni->n", observed, observed)),
+            0.5 * np.asarray(gravity, dtype=float) * tau[:, None] ** 2 - positions, np.ascontiguousarray(rotations.transpose(0, 2, 1)),
+            weights, config.loss_scale**2, LOSSES[config.loss], config.max_evaluations, config.step_tolerance**2, params, hessian,
+        ):
+            return None
+        # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
+        covariance = np.linalg.inv(hessian)[:6, :6]
+    except np.linalg.LinAlgError:  # singular normal equations: the detections do not fix the parabola
         return None
-    # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
-    covariance = np.linalg.pinv(result.jac.T @ result.jac)[:6, :6]
-    return BallisticFit(result.x[:3], result.x[3:6], covariance)
+    return BallisticFit(params[:3], params[3:6], covariance)
+
+@numba.njit(cache=True, nogil=True)
+def _loss(z: float, code: int) -> tuple[float, float, float]:
+    """rho(z), rho'(z) and rho''(z) of the loss ``code`` at z = (residual / loss_scale)^2."""
+    if code == _SOFT_L1:
+        root = np.sqrt(1.0 + z)
+        return 2.0 * (root - 1.0), 1.0 / root, -0.5 / (root * (1.0 + z))
+    if code == _HUBER:
+        if z <= 1.0:
+            return z, 1.0, 0.0
+        root = np.sqrt(z)
+        return 2.0 * root - 1.0, 1.0 / root, -0.5 / (root * z)
+    if code == _CAUCHY:
+        inverse = 1.0 / (1.0 + z)
+        return np.log1p(z), inverse, -inverse * inverse
+    return z, 1.0, 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_residual(residual: float, row: np.ndarray, loss_scale_sq: float, loss: int, gradient: np.ndarray, hessian: np.ndarray) -> float:
+    """Add one residual (its Jacobian ``row``) to the robust gradient and Hessian model, the loss
+    folded in as scipy's least_squares folds it into the Jacobian (rows scaled by
+    sqrt(rho' + 2 rho'' z), Triggs' correction); its cost."""
+    z = residual * residual / loss_scale_sq
+    rho, d_rho, d2_rho = _loss(z, loss)
+    curvature = max(d_rho + 2.0 * d2_rho * z, _EPS)
+    for a in range(7):
+        gradient[a] += d_rho * residual * row[a]
+        scaled = curvature * row[a]
+        for b in range(a, 7):
+            hessian[a, b] += scaled * row[b]
+    return 0.5 * loss_scale_sq * rho
+
+
+@numba.njit(cache=True, nogil=True)
+def _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, gradient, hessian) -> float:
+    """Robust cost of ``params`` (p0, v0, size bias), with its gradient and Gauss-Newton Hessian
+    written into ``gradient`` and ``hessian``; inf if the ball would be behind a camera.
+
+    Per detection: two bearing residuals, d(q_xy / q_z)/dp0 = (camera x, y axis - image xy *
+    z axis) / q_z, and a one-sided log-range one, d(log |q|)/dp0 = relative / |relative|^2 (a
+    rotation keeps lengths); d/dv0 = tau d/dp0. Then the size bias's prior.
+    """
+    bearing_weight, near_weight, far_weight, bias_weight = weights[0], weights[1], weights[2], weights[3]
+    gradient[:] = 0.0
+    hessian[:] = 0.0
+    row = np.zeros(7)
+    relative = np.empty(3)
+    cost = 0.0
+    for i in range(tau.size):
+        t = tau[i]
+        for k in range(3):
+            relative[k] = params[k] + params[3 + k] * t + gravity_term[i, k]
+        axes = to_camera[i]
+        qx = axes[0, 0] * relative[0] + axes[0, 1] * relative[1] + axes[0, 2] * relative[2]
+        qy = axes[1, 0] * relative[0] + axes[1, 1] * relative[1] + axes[1, 2] * relative[2]
+        qz = axes[2, 0] * relative[0] + axes[2, 1] * relative[1] + axes[2, 2] * relative[2]
+        if not qz > 0.0:
+            return np.inf
+        x, y, scale = qx / qz, qy / qz, bearing_weight / qz
+        row[6] = 0.0
+        for k in range(3):
+            row[k] = (axes[0, k] - x * axes[2, k]) * scale
+            row[3 + k] = t * row[k]
+        cost += _add_residual((x - image_xy[i, 0]) * bearing_weight, row, loss_scale_sq, loss, gradient, hessian)
+        for k in range(3):
+            row[k] = (axes[1, k] - y * axes[2, k]) * scale
+            row[3 + k] = t * row[k]
+        cost += _add_residual((y - image_xy[i, 1]) * bearing_weight, row, loss_scale_sq, loss, gradient, hessian)
+        squared_range = relative[0] * relative[0] + relative[1] * relative[1] + relative[2] * relative[2]
+        range_error = 0.5 * np.log(squared_range) + params[6] - log_range[i]
+        range_weight = far_weight if range_error < 0.0 else near_weight  # one-sided: reads farther than the fit
+        for k in range(3):
+            row[k] = relative[k] * range_weight / squared_range
+            row[3 + k] = t * row[k]
+        row[6] = range_weight
+        cost += _add_residual(range_error * range_weight, row, loss_scale_sq, loss, gradient, hessian)
+    row[:6] = 0.0
+    row[6] = bias_weight
+    cost += _add_residual(params[6] * bias_weight, row, loss_scale_sq, loss, gradient, hessian)
+    for a in range(7):
+        for b in range(a):
+            hessian[a, b] = hessian[b, a]
+    return cost
+
+
+# Compiled (or loaded from numba's cache) at import, not at a throw's first refit: 0.4-0.6 s here.
+@numba.njit("b1(f8[:], f8[:], f8[:, :], f8[:], f8[:, :], f8[:, :, :], f8[:], f8, i8, i8, f8, f8[:], f8[:, :])", cache=True, nogil=True)
+def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, max_evaluations, step_tolerance_sq, params, hessian) -> bool:
+    """Minimise the robust cost from ``start`` (7,): Gauss-Newton, damped (Levenberg-Marquardt)
+    after a step that does not lower the cost, until the Newton decrement (the step left, in the
+    fit's own sigmas) is negligible. Writes the parameters and the Hessian model there into
+    ``params`` and ``hessian``; False if the start puts the ball behind a camera."""
+    gradient, trial_gradient, trial_hessian = np.empty(7), np.empty(7), np.empty((7, 7))
+    params[:] = start
+    cost = _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, gradient, hessian)
+    if cost == np.inf:
+        return False
+    damping = 0.0
+    damped = np.empty((7, 7))
+    for _ in range(max_evaluations - 1):
+        damped[:] = hessian
+        for a in range(7):
+            damped[a, a] += damping * max(hessian[a, a], 1e-12)
+        step = np.linalg.solve(damped, -gradient)
+        if damping == 0.0 and -(step @ gradient) < step_tolerance_sq:
+            break
+        trial = params + step
+        trial_cost = _linearise(trial, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, trial_gradient, trial_hessian)
+        if trial_cost <= cost:
+            cost = trial_cost
+            params[:], gradient[:], hessian[:] = trial, trial_gradient, trial_hessian
+            damping = damping * 0.1 if damping > 1e-6 else 0.0
+        else:
+            damping = max(1e-3, 10.0 * damping)
+    return True

@@ -1,8 +1,10 @@
 """The bearing refit finds a lob's impact point when every size-based range is biased, and
-exact bearings with gravity alone fix the whole parabola (its metric scale included)."""
+exact bearings with gravity alone fix the whole parabola (its metric scale included); its
+compiled solver lands where scipy.optimize.least_squares does on the same objective."""
 
 import numpy as np
 import pytest
+from scipy.optimize import least_squares
 
 from legged_catch.perception.ballistic_fit import BallisticFitConfig, fit_ballistic
 from legged_catch.perception.impact import impact_point
@@ -96,7 +98,7 @@ def test_wrong_shapes_are_refused():
         fit_ballistic(tau, points, rotations, cameras, (P0, V0[:2]), FOCAL_PX, BallisticFitConfig())
 
 
-@pytest.mark.parametrize("field, value", [("bearing_sigma_px", 0.0), ("depth_bias_sigma", float("nan")), ("loss", "l2"), ("max_evaluations", 0)])
+@pytest.mark.parametrize("field, value", [("bearing_sigma_px", 0.0), ("depth_bias_sigma", float("nan")), ("loss", "l2"), ("max_evaluations", 0), ("step_tolerance", 0.0)])
 def test_bad_config_is_refused(field, value):
     with pytest.raises(ValueError, match=field):
         BallisticFitConfig(**{field: value})
@@ -106,3 +108,48 @@ def test_bad_focal_length_is_refused():
     tau, points, rotations, cameras = _lob(n=10)
     with pytest.raises(ValueError, match="focal_px"):
         fit_ballistic(tau, points, rotations, cameras, (P0, V0), -1.0, BallisticFitConfig())
+
+
+def _scipy_refit(tau, points, rotations, cameras, initial, config):
+    """The same objective handed to scipy.optimize.least_squares ('trf', numerical Jacobian): the reference."""
+    observed = np.einsum("nji,nj->ni", rotations, points - cameras)
+    image_xy, log_range = observed[:, :2] / observed[:, 2:], 0.5 * np.log((observed**2).sum(axis=1))
+
+    def residuals(x):
+        q = np.einsum("nji,nj->ni", rotations, x[:3] + x[3:6] * tau[:, None] + 0.5 * GRAVITY * tau[:, None] ** 2 - cameras)
+        range_error = 0.5 * np.log((q**2).sum(axis=1)) + x[6] - log_range
+        range_weight = np.where(range_error < 0, 1 / config.depth_far_sigma, 1 / config.depth_noise_sigma)
+        bearing = (q[:, :2] / q[:, 2:] - image_xy) * FOCAL_PX / config.bearing_sigma_px
+        return np.concatenate([bearing.ravel(), range_error * range_weight, [x[6] / config.depth_bias_sigma]])
+
+    tight = dict(xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=1000)
+    result = least_squares(residuals, np.append(np.concatenate(initial), 0.0), jac="3-point", loss=config.loss, f_scale=config.loss_scale, x_scale="jac", **tight)
+    return result.x[:3], result.x[3:6], np.linalg.pinv(result.jac.T @ result.jac)[:6, :6]
+
+
+@pytest.mark.parametrize("loss", ["linear", "soft_l1", "huber", "cauchy"])
+def test_the_compiled_solver_finds_scipys_optimum_and_covariance(loss):
+    tau, points, rotations, cameras = _lob(depth_bias=0.08, bearing_noise_px=1.0, seed=1)
+    points[12] += [0.0, 0.4, 0.3]  # an outlier, so that the loss matters
+    size_only = least_squares_parabola(tau, points, GRAVITY)
+    config = BallisticFitConfig(loss=loss)
+    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, config)
+    p0, v0, covariance = _scipy_refit(tau, points, rotations, cameras, size_only, config)
+    np.testing.assert_allclose(fitted.p0, p0, atol=1e-5)
+    np.testing.assert_allclose(fitted.v0, v0, atol=1e-5)
+    np.testing.assert_allclose(fitted.covariance, covariance, rtol=1e-4, atol=1e-6 * np.abs(covariance).max())
+
+
+def test_one_evaluation_keeps_the_start_with_its_covariance():
+    tau, points, rotations, cameras = _lob(depth_bias=0.08)
+    size_only = least_squares_parabola(tau, points, GRAVITY)
+    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(max_evaluations=1))
+    np.testing.assert_array_equal(fitted.p0, size_only[0])
+    np.testing.assert_array_equal(fitted.v0, size_only[1])
+    assert np.all(np.linalg.eigvalsh(fitted.covariance) > 0)
+
+
+def test_a_start_behind_a_camera_gives_none():
+    tau, points, rotations, cameras = _lob(n=10)
+    behind = cameras[0] - [3.0, 0.0, 0.0]
+    assert fit_ballistic(tau, points, rotations, cameras, (behind, np.zeros(3)), FOCAL_PX, BallisticFitConfig()) is None
