@@ -141,6 +141,7 @@ def fit_ballistic(
         return None
     return BallisticFit(params[:3], params[3:6], covariance)
 
+
 @numba.njit(cache=True, nogil=True)
 def _loss(z: float, code: int) -> tuple[float, float, float]:
     """rho(z), rho'(z) and rho''(z) of the loss ``code`` at z = (residual / loss_scale)^2."""
