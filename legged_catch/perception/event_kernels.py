@@ -4,7 +4,9 @@ In numpy each step of an event's projection is a pass over all events with a tem
 (about 25 passes: 18 ns per event), and the normalisation of the canvas five passes over the
 whole image. Compiled, each event and each pixel is visited once. The arithmetic follows the
 numpy formulation step by step in float32 (no fast-math, so no reassociation or fused
-multiply-adds), so an event lands on the same pixel as it would in numpy.
+multiply-adds), so an event lands on the same pixel as it would in numpy. The signatures are
+explicit, so the kernels are compiled (or loaded from numba's cache) at import rather than in
+the first update of a stream.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ import numpy as np
 _F32 = np.float32
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit("UniTuple(i8, 5)(i2[::1], i2[::1], i8[::1], i8, f4[:, ::1], i8, f4[::1], f4[:, ::1], i8, i8, i8, f4[::1], f4[::1], i8[::1], f4[::1])",
+            cache=True, nogil=True, error_model="numpy")
 def project_and_add(
     x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t_mid_us: int, bearings: np.ndarray, sensor_width: int,
     rate: np.ndarray, homography: np.ndarray, anchor_t_us: int, canvas_width: int, canvas_height: int,
@@ -68,7 +71,7 @@ def project_and_add(
     return x0, y0, x1, y1, occupied
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit("i8(i8[::1], f4[::1], f4[::1], f4[::1])", cache=True, nogil=True, error_model="numpy")
 def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums: np.ndarray, counts: np.ndarray) -> int:
     """Subtract events placed by :func:`project_and_add`; returns how many canvas pixels they
     left empty. An emptied pixel keeps no rounding residue of its removed times."""
@@ -85,7 +88,7 @@ def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums: np.ndarra
     return emptied
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit("void(f4[::1], f4[::1], f8, f8, f4[:, ::1], i8, i8, i8, i8)", cache=True, nogil=True, error_model="numpy")
 def normalise_window(
     sums: np.ndarray, counts: np.ndarray, offset_s: float, inverse_duration: float, out: np.ndarray,
     x0: int, y0: int, x1: int, y1: int,

@@ -74,7 +74,7 @@ def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int
     """
     xs = _integral("x", _as_1d("x", x, "iuf"))
     ys = _integral("y", _as_1d("y", y, "iuf"))
-    ts = _integral("t_us", _as_1d("t_us", t_us, "iuf")).astype(np.int64, copy=False)
+    ts = np.ascontiguousarray(_integral("t_us", _as_1d("t_us", t_us, "iuf")), dtype=np.int64)
     ps = _as_1d("p", p, "iufb")
     n = ts.shape[0]
     if not (xs.shape[0] == ys.shape[0] == ps.shape[0] == n):
