@@ -17,12 +17,12 @@ import numpy as np
 _F32 = np.float32
 
 
-@numba.njit("UniTuple(i8, 5)(i2[::1], i2[::1], i8[::1], i8, f4[:, ::1], i8, f4[::1], f4[:, ::1], i8, i8, i8, f4[::1], f4[::1], i8[::1], f4[::1])",
+@numba.njit("UniTuple(i8, 5)(i2[::1], i2[::1], i8[::1], i8, f4[:, ::1], i8, f4[::1], f4[:, ::1], i8, i8, i8, f4[:, ::1], i8[::1], f4[::1])",
             cache=True, nogil=True, error_model="numpy")
 def project_and_add(
     x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t_mid_us: int, bearings: np.ndarray, sensor_width: int,
     rate: np.ndarray, homography: np.ndarray, anchor_t_us: int, canvas_width: int, canvas_height: int,
-    sums: np.ndarray, counts: np.ndarray, canvas_pixel: np.ndarray, seconds: np.ndarray,
+    sums_counts: np.ndarray, canvas_pixel: np.ndarray, seconds: np.ndarray,
 ) -> tuple[int, int, int, int, int]:
     """Rotate each event's bearing into the anchor frame, project it into the canvas and add it.
 
@@ -30,10 +30,11 @@ def project_and_add(
     (row-major, ``sensor_width`` per row). The rotation is the batch's (``homography`` =
     K_canvas R, float32 3x3) corrected to first order by ``rate`` (rad/s, float32) for the
     event's offset from ``t_mid_us``. Writes each event's flat canvas pixel (``canvas_width *
-    canvas_height`` when outside) and its seconds since the anchor, adds both to ``sums`` /
-    ``counts``, and returns the box (x0, y0, x1, y1, end exclusive; empty: x0 >= x1) of the
-    events inside and how many pixels they occupied anew. Gathers, arithmetic and scatters run
-    as separate loops: interleaved, the random lookups stall the arithmetic (2.5x slower here).
+    canvas_height`` when outside) and its seconds since the anchor, adds both to the pixel's
+    row of ``sums_counts`` (time sum, count: one cache line per event), and returns the box
+    (x0, y0, x1, y1, end exclusive; empty: x0 >= x1) of the events inside and how many pixels
+    they occupied anew. Gathers, arithmetic and scatters run as separate loops: interleaved,
+    the random lookups stall the arithmetic (2.5x slower here).
     """
     n = t_us.size
     xs, ys = np.empty(n, dtype=np.float32), np.empty(n, dtype=np.float32)
@@ -61,48 +62,46 @@ def project_and_add(
             x0, y0, x1, y1 = min(x0, c), min(y0, r), max(x1, c + 1), max(y1, r + 1)
         else:
             canvas_pixel[i] = outside
-    for i in range(n):
-        sums[canvas_pixel[i]] += seconds[i]
     occupied = 0
     for i in range(n):
         pixel = canvas_pixel[i]
-        occupied += counts[pixel] == 0 and pixel != outside
-        counts[pixel] += one
+        occupied += sums_counts[pixel, 1] == 0 and pixel != outside
+        sums_counts[pixel, 0] += seconds[i]
+        sums_counts[pixel, 1] += one
     return x0, y0, x1, y1, occupied
 
 
-@numba.njit("i8(i8[::1], f4[::1], f4[::1], f4[::1])", cache=True, nogil=True, error_model="numpy")
-def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums: np.ndarray, counts: np.ndarray) -> int:
+@numba.njit("i8(i8[::1], f4[::1], f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
+def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums_counts: np.ndarray) -> int:
     """Subtract events placed by :func:`project_and_add`; returns how many canvas pixels they
     left empty. An emptied pixel keeps no rounding residue of its removed times."""
-    outside = counts.size - 1
-    for i in range(canvas_pixel.size):
-        sums[canvas_pixel[i]] -= seconds[i]
+    outside = sums_counts.shape[0] - 1
     emptied = 0
     for i in range(canvas_pixel.size):
         pixel = canvas_pixel[i]
-        counts[pixel] -= 1
-        if counts[pixel] == 0:
-            sums[pixel] = 0
+        sums_counts[pixel, 0] -= seconds[i]
+        sums_counts[pixel, 1] -= 1
+        if sums_counts[pixel, 1] == 0:
+            sums_counts[pixel, 0] = 0
             emptied += pixel != outside
     return emptied
 
 
-@numba.njit("void(f4[::1], f4[::1], f8, f8, f4[:, ::1], i8, i8, i8, i8)", cache=True, nogil=True, error_model="numpy")
+@numba.njit("void(f4[:, ::1], f8, f8, f4[:, ::1], i8, i8, i8, i8)", cache=True, nogil=True, error_model="numpy")
 def normalise_window(
-    sums: np.ndarray, counts: np.ndarray, offset_s: float, inverse_duration: float, out: np.ndarray,
-    x0: int, y0: int, x1: int, y1: int,
+    sums_counts: np.ndarray, offset_s: float, inverse_duration: float, out: np.ndarray, x0: int, y0: int, x1: int, y1: int,
 ) -> None:
     """``out`` = (sum of (t - t_start)) / (count * dT) on the box (0 where empty), from the flat
-    canvas ``sums`` / ``counts`` of the times since the anchor (``offset_s`` = anchor - window
-    start). Empty pixels hold exactly 0 in both, so 0 / 1 keeps them 0. Row by row on 1-D
-    slices, which the compiler vectorises (2-D indexing here ran 3x slower)."""
+    canvas ``sums_counts`` (per pixel: the sum of the times since the anchor, the count;
+    ``offset_s`` = anchor - window start). Empty pixels hold exactly 0 in both, so 0 / 1 keeps
+    them 0. Row by row on 1-D slices, which the compiler vectorises (2-D indexing of the
+    output ran 3x slower)."""
     width = out.shape[1]
     offset, scale, one = _F32(offset_s), _F32(inverse_duration), _F32(1.0)
     flat_out = out.reshape(-1)
     for y in range(y0, y1):
         start, stop = y * width + x0, y * width + x1
-        row_sums, row_counts, row_out = sums[start:stop], counts[start:stop], flat_out[start:stop]
+        row, row_out = sums_counts[start:stop], flat_out[start:stop]
         for i in range(stop - start):
-            count = row_counts[i]
-            row_out[i] = (count * offset + row_sums[i]) * scale / max(count, one)
+            count = row[i, 1]
+            row_out[i] = (count * offset + row[i, 0]) * scale / max(count, one)

@@ -145,8 +145,10 @@ class TimestampImager:
         self._bearings = np.ascontiguousarray(camera.normalised_lookup)  # undistorted normalised x, y per sensor pixel
         # float32 sums are exact for the counts; the times are seconds since the anchor, whose age
         # is bounded, so adding and removing them leaves errors far below a microsecond.
-        self._sums = np.zeros(n_canvas + 1, dtype=np.float32)  # + one bin for outside
-        self._counts = np.zeros(n_canvas + 1, dtype=np.float32)
+        # Per canvas pixel (+ one bin for outside): the sum of the times and the event count,
+        # side by side so that adding or removing an event touches one cache line.
+        self._sums_counts = np.zeros((n_canvas + 1, 2), dtype=np.float32)
+        self._counts = self._sums_counts[:, 1]
         self._batches: deque[_Batch] = deque()
         self._anchor_angle = np.zeros(3)
         self._anchor_t_us = 0
@@ -201,7 +203,7 @@ class TimestampImager:
         shape = (self._canvas_height, self._canvas_width)
         box = self._occupied_box()
         normalised, counts = np.zeros(shape, dtype=np.float32), self._counts[:-1].reshape(shape)
-        normalise_window(self._sums, self._counts, (self._anchor_t_us - t_start_us) * 1e-6, 1.0 / duration_s, normalised, *box)
+        normalise_window(self._sums_counts, (self._anchor_t_us - t_start_us) * 1e-6, 1.0 / duration_s, normalised, *box)
         crop = (slice(box[1], box[3]), slice(box[0], box[2]))
         occupied = self._n_occupied
         mean_of_image = float(cv2.sumElems(normalised[crop])[0] / occupied) if occupied else 0.0
@@ -228,14 +230,14 @@ class TimestampImager:
         batch.canvas_pixel, batch.seconds = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.float32)
         x0, y0, x1, y1, newly_occupied = project_and_add(
             batch.x, batch.y, batch.t_us, batch.t_mid_us, self._bearings, self.camera.width, batch.rate.astype(np.float32), h,
-            self._anchor_t_us, self._canvas_width, self._canvas_height, self._sums, self._counts, batch.canvas_pixel, batch.seconds,
+            self._anchor_t_us, self._canvas_width, self._canvas_height, self._sums_counts, batch.canvas_pixel, batch.seconds,
         )
         batch.box = (x0, y0, x1, y1)
         self.n_events += n
         self._n_occupied += newly_occupied
 
     def _remove(self, batch: _Batch) -> None:
-        self._n_occupied -= remove_placed(batch.canvas_pixel, batch.seconds, self._sums, self._counts)
+        self._n_occupied -= remove_placed(batch.canvas_pixel, batch.seconds, self._sums_counts)
         self.n_events -= batch.t_us.size
 
     def _expire(self, t_start_us: int) -> None:
@@ -254,8 +256,7 @@ class TimestampImager:
 
     def _reanchor(self, t_us: int, angle: np.ndarray) -> None:
         """Move the anchor to the camera at ``t_us`` and rotate the kept events into it."""
-        self._sums[:] = 0.0
-        self._counts[:] = 0.0
+        self._sums_counts[:] = 0.0
         self.n_events = self._n_occupied = 0
         self._set_anchor(t_us, angle)
         for batch in self._batches:

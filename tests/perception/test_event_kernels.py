@@ -45,11 +45,12 @@ def canvas_homography(shift_px: float) -> np.ndarray:
 def test_projection_matches_numpy_and_accumulates(shift_px):
     sensor_pixel, t_us = events(5000)
     rate, h = np.array([0.3, -0.8, 0.5], dtype=np.float32), canvas_homography(shift_px)
-    sums, counts = np.zeros(WIDTH * HEIGHT + 1, np.float32), np.zeros(WIDTH * HEIGHT + 1, np.float32)
+    sums_counts = np.zeros((WIDTH * HEIGHT + 1, 2), np.float32)
+    sums, counts = sums_counts[:, 0], sums_counts[:, 1]
     pixel, seconds = np.empty(t_us.size, np.intp), np.empty(t_us.size, np.float32)
     x, y = (sensor_pixel % TEST_CAMERA.width).astype(np.int16), (sensor_pixel // TEST_CAMERA.width).astype(np.int16)
     x0, y0, x1, y1, occupied = project_and_add(
-        x, y, t_us, 2500, TEST_CAMERA.normalised_lookup, TEST_CAMERA.width, rate, h, -1000, WIDTH, HEIGHT, sums, counts, pixel, seconds,
+        x, y, t_us, 2500, TEST_CAMERA.normalised_lookup, TEST_CAMERA.width, rate, h, -1000, WIDTH, HEIGHT, sums_counts, pixel, seconds,
     )
     expected, inside, u, v = numpy_projection(sensor_pixel, t_us, 2500, rate, h)
     assert np.array_equal(pixel, expected)
@@ -59,20 +60,21 @@ def test_projection_matches_numpy_and_accumulates(shift_px):
     np.testing.assert_allclose(seconds, (t_us + 1000) * 1e-6, rtol=1e-6)
     np.testing.assert_allclose(sums, np.bincount(expected, weights=seconds, minlength=sums.size), rtol=1e-5, atol=1e-7)
     # Removing every event leaves an exactly empty canvas and reports each emptied pixel once.
-    assert remove_placed(pixel, seconds, sums, counts) == occupied
+    assert remove_placed(pixel, seconds, sums_counts) == occupied
     assert not counts.any() and not sums.any()
 
 
 def test_normalise_window_is_the_mean_time_since_the_window_start():
     rng = np.random.default_rng(1)
-    counts = np.zeros(WIDTH * HEIGHT + 1, np.float32)
+    sums_counts = np.zeros((WIDTH * HEIGHT + 1, 2), np.float32)
+    sums, counts = sums_counts[:, 0], sums_counts[:, 1]
     occupied = rng.random(WIDTH * HEIGHT) < 0.3
     counts[:-1][occupied] = rng.integers(1, 5, occupied.sum())
-    sums = (counts * rng.random(counts.size) * 0.03).astype(np.float32)  # seconds since the anchor
+    sums[:] = counts * rng.random(counts.size) * 0.03  # seconds since the anchor
     sums[-1] = counts[-1] = 0
     out = np.zeros((HEIGHT, WIDTH), np.float32)
     box = (10, 20, WIDTH - 30, HEIGHT - 5)
-    normalise_window(sums, counts, 0.004, 1.0 / 0.035, out, *box)
+    normalise_window(sums_counts, 0.004, 1.0 / 0.035, out, *box)
     c, s = counts[:-1].reshape(HEIGHT, WIDTH), sums[:-1].reshape(HEIGHT, WIDTH)
     expected = np.where(c > 0, (s + c * 0.004) / np.maximum(c, 1) / 0.035, 0.0)
     inner = (slice(box[1], box[3]), slice(box[0], box[2]))
