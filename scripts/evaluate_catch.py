@@ -74,6 +74,13 @@ def _checked_by(parser):
     return check
 
 
+def _positive_int(text: str) -> int:
+    """An argparse type: a whole number >= 1."""
+    if not (text.isdigit() and int(text) >= 1):
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return int(text)
+
+
 def _bounded(low: float, high: float, expected: str):
     """An argparse type: a number in [low, high], else an error that says what was expected."""
     def parse(text: str) -> float:
@@ -116,6 +123,8 @@ def parse_args() -> argparse.Namespace:
                              f"'{MEASURED}': after the update's measured wall time here (default 10, the paper's budget)")
     parser.add_argument("--frontend-rate-hz", type=_checked_by(parse_rate_hz), default=None,
                         help="the runner's estimator updates per second (default: the runner's, 100)")
+    parser.add_argument("--latch-after-stable-updates", type=_checked_by(_positive_int), default=None,
+                        help="the runner's settled-median rule: this many consecutive stable updates (default: the runner's, 3)")
     parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=None,
                         help="the runner's target strategy (default: the runner's; docs/onboard.md)")
     parser.add_argument("--refine-until-s", type=float, default=None,
@@ -223,7 +232,8 @@ def runner_stats(runner) -> dict | None:
 def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
     """The onboard runner's flags this evaluation sets (the rest keep the runner's defaults)."""
     flags = ["--estimate-latency-ms", args.latency_ms]
-    for flag, value in (("--frontend-rate-hz", args.frontend_rate_hz), ("--strategy", args.strategy), ("--refine-until-s", args.refine_until_s),
+    for flag, value in (("--frontend-rate-hz", args.frontend_rate_hz), ("--latch-after-stable-updates", args.latch_after_stable_updates),
+                        ("--strategy", args.strategy), ("--refine-until-s", args.refine_until_s),
                         ("--stable-latch-within-s", args.stable_latch_within_s),
                         ("--commit-time-to-impact-s", args.commit_time_to_impact_s),
                         ("--noise-filter-support", args.noise_filter_support)):
