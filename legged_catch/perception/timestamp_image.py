@@ -165,7 +165,9 @@ class TimestampImager:
             self._set_anchor(int(t[0]), first)
         span_s = (t[-1] - t[0]) * 1e-6
         rate = (last - first) / span_s if span_s > 0 else np.zeros(3)
-        batch = _Batch(events.x, events.y, t, int((t[0] + t[-1]) // 2), mid, rate)
+        # The kernels take contiguous int16 pixels and int64 times (make_event_packet's; a no-op then).
+        x, y = np.ascontiguousarray(events.x, dtype=np.int16), np.ascontiguousarray(events.y, dtype=np.int16)
+        batch = _Batch(x, y, np.ascontiguousarray(t, dtype=np.int64), int((t[0] + t[-1]) // 2), mid, rate)
         self._place_and_add(batch)
         if self.noise_filter.min_support > 0:
             batch = self._drop_isolated(batch)  # after all are added: they support each other
