@@ -33,12 +33,15 @@ def project_and_add(
     canvas_height`` when outside) and its seconds since the anchor, adds both to the pixel's
     row of ``sums_counts`` (time sum, count: one cache line per event), and returns the box
     (x0, y0, x1, y1, end exclusive; empty: x0 >= x1) of the events inside and how many pixels
-    they occupied anew. Gathers, arithmetic and scatters run as separate loops: interleaved,
+    they occupied anew (-1, and nothing added, if an event lies outside the sensor). Gathers, arithmetic and scatters run as separate loops: interleaved,
     the random lookups stall the arithmetic (2.5x slower here).
     """
     n = t_us.size
+    sensor_height = bearings.shape[0] // sensor_width
     xs, ys = np.empty(n, dtype=np.float32), np.empty(n, dtype=np.float32)
     for i in range(n):
+        if not (0 <= x[i] < sensor_width and 0 <= y[i] < sensor_height):
+            return 0, 0, 0, 0, -1  # an event outside the sensor: nothing added
         sensor_pixel = np.intp(y[i]) * sensor_width + np.intp(x[i])
         xs[i], ys[i] = bearings[sensor_pixel, 0], bearings[sensor_pixel, 1]
     h = homography

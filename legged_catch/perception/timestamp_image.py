@@ -31,7 +31,7 @@ import numpy as np
 
 from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed
-from legged_catch.perception.events import EventPacket
+from legged_catch.perception.events import EventInputError, EventPacket
 from legged_catch.perception.noise import NoiseFilterConfig, neighbour_support
 
 # angle_at(t_us (N,) int64) -> (N, 3) rotation vectors (rad, camera frame) of a cumulative
@@ -234,6 +234,8 @@ class TimestampImager:
             batch.x, batch.y, batch.t_us, batch.t_mid_us, self._bearings, self.camera.width, batch.rate.astype(np.float32), h,
             self._anchor_t_us, self._canvas_width, self._canvas_height, self._sums_counts, batch.canvas_pixel, batch.seconds,
         )
+        if newly_occupied < 0:
+            raise EventInputError(f"events outside the {self.camera.width}x{self.camera.height} sensor (validate them with make_event_packet)")
         batch.box = (x0, y0, x1, y1)
         self.n_events += n
         self._n_occupied += newly_occupied

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed
-from legged_catch.perception.events import make_event_packet
+from legged_catch.perception.events import EventInputError, EventPacket, make_event_packet
 from legged_catch.perception.timestamp_image import TimestampImager, constant_rate
 
 from .scenes import TEST_CAMERA
@@ -99,3 +99,13 @@ def test_imager_box_holds_every_event_and_occupancy_stays_exact():
         x0, y0, x1, y1 = image.box
         assert x0 <= columns.min() and columns.max() < x1 and y0 <= rows.min() and rows.max() < y1
         assert image.mean_of_occupied == pytest.approx(image.normalised_t[image.count > 0].mean(), rel=1e-5)
+
+
+def test_events_outside_the_sensor_are_refused_and_leave_the_image_unchanged():
+    imager = TimestampImager(TEST_CAMERA)
+    angle = constant_rate(np.zeros(3), 0)
+    imager.add(make_event_packet(np.array([5, 6]), np.array([7, 7]), np.array([10, 20]), np.array([1, 1]), TEST_CAMERA.width, TEST_CAMERA.height), angle)
+    bad = EventPacket(np.array([5, TEST_CAMERA.width], np.int16), np.array([7, 7], np.int16), np.array([30, 40]), np.array([1, 1], np.int8))
+    with pytest.raises(EventInputError, match="outside the 320x240 sensor"):
+        imager.add(bad, angle)
+    assert imager.n_events == 2 and imager.image(0, 50, np.zeros(3)).count.sum() == 2
