@@ -29,7 +29,7 @@ from legged_catch.eventsim.camera import CameraConfig
 from legged_catch.eventsim.simulator import SimulationConfig
 from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.__main__ import parse_args as parse_onboard_args
-from legged_catch.onboard.__main__ import parse_rate_hz, runner_config
+from legged_catch.onboard.__main__ import parse_positive_int, parse_rate_hz, runner_config
 from legged_catch.onboard.estimate_delay import MEASURED, parse_latency_ms
 from legged_catch.onboard.linear_policy import write_linear_policy
 from legged_catch.onboard.net_target import parse_optional_seconds
@@ -74,13 +74,6 @@ def _checked_by(parser):
     return check
 
 
-def _positive_int(text: str) -> int:
-    """An argparse type: a whole number >= 1."""
-    if not (text.isdigit() and int(text) >= 1):
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
-    return int(text)
-
-
 def _bounded(low: float, high: float, expected: str):
     """An argparse type: a number in [low, high], else an error that says what was expected."""
     def parse(text: str) -> float:
@@ -123,7 +116,7 @@ def parse_args() -> argparse.Namespace:
                              f"'{MEASURED}': after the update's measured wall time here (default 10, the paper's budget)")
     parser.add_argument("--frontend-rate-hz", type=_checked_by(parse_rate_hz), default=None,
                         help="the runner's estimator updates per second (default: the runner's, 100)")
-    parser.add_argument("--latch-after-stable-updates", type=_checked_by(_positive_int), default=None,
+    parser.add_argument("--latch-after-stable-updates", type=_checked_by(parse_positive_int), default=None,
                         help="the runner's settled-median rule: this many consecutive stable updates (default: the runner's, 3)")
     parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=None,
                         help="the runner's target strategy (default: the runner's; docs/onboard.md)")

@@ -42,7 +42,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="host:port the joint targets go to")
     parser.add_argument("--estimator", choices=sorted(ESTIMATORS), default="frontend",
                         help="impact estimator: the event frontend, or none (hold the nominal net target)")
-    parser.add_argument("--latch-after-stable-updates", type=int, default=NetTargetConfig.latch_after_stable_updates,
+    parser.add_argument("--latch-after-stable-updates", type=parse_positive_int, default=NetTargetConfig.latch_after_stable_updates,
                         help="consecutive frontend updates that must each move the impact point by less than "
                              "--stability-tolerance-m before the target latches")
     parser.add_argument("--stability-tolerance-m", type=float, default=NetTargetConfig.stability_tolerance_m)
@@ -94,6 +94,13 @@ def parse_rate_hz(text: str) -> float:
     if not (math.isfinite(rate) and rate > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number of updates per second, got {text!r}")
     return rate
+
+
+def parse_positive_int(text: str) -> int:
+    """A whole number >= 1 (argparse type)."""
+    if not (text.isdigit() and int(text) >= 1):
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return int(text)
 
 
 def parse_offset(text: str) -> int | None:

@@ -33,6 +33,7 @@ def test_the_command_line_picks_a_strategy_and_defaults_to_the_configs():
 @pytest.mark.parametrize("argv, message", [(["--strategy", "lunge"], "invalid choice: 'lunge'"),
                                            (["--estimate-latency-ms", "-1"], "non-negative milliseconds or 'measured'"),
                                            (["--frontend-rate-hz", "0"], "must be a positive number of updates per second"),
+                                           (["--latch-after-stable-updates", "0"], "must be a whole number >= 1"),
                                            (["--frontend-rate-hz", "nan"], "must be a positive number of updates per second")])
 def test_bad_choices_are_one_line_errors(capsys, argv, message):
     with pytest.raises(SystemExit):
