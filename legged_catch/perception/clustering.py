@@ -103,16 +103,13 @@ class Components:
 
 
 def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarray, max_components: int) -> Components | None:
-    """Label the foreground's mask (8-connected) on the crop that holds its pixels; ``flow_u``,
-    ``flow_v`` cover the foreground's box. Coordinates are the image's. None when empty."""
-    mask = foreground.mask
-    left, top, width, height = cv2.boundingRect(mask) if mask.size else (0, 0, 0, 0)
-    if width == 0 or height == 0:
+    """The foreground's blobs (:attr:`Foreground.blobs`), the largest ``max_components``, with
+    their mean flow and rho; ``flow_u``, ``flow_v`` cover the foreground's box. Coordinates are
+    the image's. None when empty."""
+    n_labels, labels, stats = foreground.blobs
+    if n_labels <= 1:
         return None
-    crop = (slice(top, top + height), slice(left, left + width))
-    # Grana's block-based labelling: 3x faster than the default on sparse masks (measured).
-    n_labels, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(mask[crop], 8, cv2.CV_32S, cv2.CCL_GRANA)
-    xs, ys = cv2.findNonZero(mask[crop]).reshape(-1, 2).T  # raster order, as np.nonzero (30x slower here)
+    xs, ys = cv2.findNonZero(foreground.mask).reshape(-1, 2).T  # raster order, as np.nonzero (30x slower here)
     keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
     label_to_component = np.full(n_labels, -1)
     label_to_component[keep] = np.arange(keep.size)
@@ -122,9 +119,9 @@ def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarr
     sizes = np.bincount(component, minlength=keep.size).astype(float)
 
     def component_mean(image: np.ndarray) -> np.ndarray:
-        return np.bincount(component, weights=image[crop][ys, xs], minlength=keep.size) / sizes
+        return np.bincount(component, weights=image[ys, xs], minlength=keep.size) / sizes
 
-    x0, y0 = foreground.origin[0] + left, foreground.origin[1] + top  # the crop in the image
+    x0, y0 = foreground.origin  # the mask's box in the image
     rects = np.column_stack([
         stats[keep, cv2.CC_STAT_LEFT] + x0, stats[keep, cv2.CC_STAT_TOP] + y0,
         stats[keep, cv2.CC_STAT_LEFT] + x0 + stats[keep, cv2.CC_STAT_WIDTH], stats[keep, cv2.CC_STAT_TOP] + y0 + stats[keep, cv2.CC_STAT_HEIGHT],

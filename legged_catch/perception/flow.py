@@ -101,8 +101,9 @@ def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreg
     if box is None:
         return flow_u, flow_v
     bx0, by0, bx1, by1 = box
-    n_blobs, _, stats, _ = cv2.connectedComponentsWithStats(foreground.mask[by0:by1, bx0:bx1], connectivity=8)
-    rects = [(bx0 + x, by0 + y, bx0 + x + w, by0 + y + h) for x, y, w, h in stats[1:n_blobs, :4]]  # in the mask
+    n_blobs, _, stats = foreground.blobs
+    rects = [(max(bx0, x), max(by0, y), min(bx1, x + w), min(by1, y + h)) for x, y, w, h in stats[1:n_blobs, :4]]  # in the mask
+    rects = [(x0, y0, x1, y1) for x0, y0, x1, y1 in rects if x1 > x0 and y1 > y0]  # the blobs' parts in the box
     margin = 2 * config.margin_px
     if sum((x1 - x0 + margin) * (y1 - y0 + margin) for x0, y0, x1, y1 in rects) >= (bx1 - bx0 + margin) * (by1 - by0 + margin):
         rects = [box]

@@ -13,6 +13,7 @@ a sliver of the ball's newest pixels passes, which the smoothing and the opening
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -83,6 +84,16 @@ class Foreground:
 
     def any(self) -> bool:
         return self.mask.size > 0 and cv2.countNonZero(self.mask) > 0
+
+    @cached_property
+    def blobs(self) -> tuple[int, np.ndarray, np.ndarray]:
+        """The mask's 8-connected blobs, labelled once for the flow and the clustering: the label
+        count (background included), the labels and OpenCV's stats (x, y, w, h, area in the
+        mask). Grana's block-based labelling: 3x faster than the default on sparse masks."""
+        if self.mask.size == 0:
+            return 1, np.zeros((0, 0), np.int32), np.zeros((1, 5), np.int32)
+        n_labels, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(self.mask, 8, cv2.CV_32S, cv2.CCL_GRANA)
+        return n_labels, labels, stats
 
     def full_mask(self) -> np.ndarray:
         """The mask as a whole-image array (for plots and tests)."""
