@@ -86,6 +86,8 @@ def main(argv=None) -> int:
     runner = make_runner(env, runner_cfg, None, device)
     runner.load(str(ckpt), map_location=device)
     shutil.copy(ckpt, out / SHIPPED_CHECKPOINT)
+    if (run / "env_cfg.json").is_file():  # the training config: what train.py --init_from and play read
+        shutil.copy(run / "env_cfg.json", out / "env_cfg.json")
     onnx_path, diff = export_policy(runner, env, args.task, out)
     print(f"exported {onnx_path}: max abs difference onnxruntime vs torch {diff:.3e}")
     if diff >= ONNX_TOLERANCE:

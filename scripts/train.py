@@ -6,12 +6,15 @@
     python scripts/train.py --resume --load_run -1           # continue the newest run
     python scripts/train.py --max_minutes 10                 # stop after 10 minutes of training
     python scripts/train.py --cfg rewards.scales.catch_bonus=6 --cfg throws.hold_s=[0.2,0.6]   # a variant
+    python scripts/train.py --task anymal_c_catch_throws --init_from resources/policies/anymal_c_catch
+                                                             # start from another task's policy (weights only)
     torchrun --nproc_per_node=2 scripts/train.py --num_envs 4096   # 2 GPUs, 4096 envs each
 
 Logs, TensorBoard events, the resolved configs and checkpoints go to logs/<task>/<time>_<run>/
 (written by rank 0 only). Ctrl-C (or SIGTERM) saves a checkpoint before exiting; so does the end of
 --max_minutes (counted from the first iteration: model compile excluded). --resume continues
-iteration count and optimizer state (on every rank).
+iteration count and optimizer state (on every rank). --init_from copies only the weights, term by term
+(legged_catch/training/warm_start.py), so a task with more observation terms starts from a trained one.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from legged_catch.registry import task_registry
 from legged_catch.training.cli import add_checkpoint_args, add_task_args, cfg_assignment, default_device
 from legged_catch.training.runner import ProcessGroup, Runner, make_runner
 from legged_catch.training.runs import find_checkpoint, find_run, new_run_dir, record_resume
+from legged_catch.training.warm_start import warm_start
 
 CPU_DEFAULT_ENVS, CPU_DEFAULT_ITERATIONS = 16, 5
 
@@ -41,6 +45,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help=f"PPO iterations (default: the runner config's; {CPU_DEFAULT_ITERATIONS} for the CPU default)")
     p.add_argument("--run_name", default="", help="suffix of the run folder")
     p.add_argument("--resume", action="store_true", help="resume from --load_run / --checkpoint")
+    p.add_argument("--init_from", default=None, metavar="RUN",
+                   help="start from the weights of this run or shipped policy folder (its --checkpoint), matched "
+                        "by observation term; optimizer and iteration start fresh (not with --resume)")
     p.add_argument("--headless", action="store_true", help="accepted for legged_gym compatibility; training never renders")
     p.add_argument("--log_root", default=None, help="folder for runs (default: <repo>/logs)")
     p.add_argument("--save_interval", type=int, default=None, help="checkpoint every N iterations")
@@ -53,6 +60,10 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="override one PPO runner config value, e.g. algorithm.entropy_coef=0.001 (repeatable; "
                         "recorded in runner_cfg.json)")
     args = p.parse_args(argv)
+    if args.resume and args.init_from:
+        p.error("--resume continues a run of this task; --init_from starts a new one from weights: give one")
+    if args.init_from and not Path(args.init_from).is_dir():
+        p.error(f"--init_from {args.init_from}: no such folder")
     if args.max_minutes is not None and args.max_minutes <= 0:
         p.error(f"--max_minutes must be > 0, got {args.max_minutes}")
     env_cfg, runner_cfg = task_registry.make_cfgs(args.task)
@@ -110,13 +121,14 @@ def train(args: argparse.Namespace) -> Runner:
 
     run_kw = {"root": Path(args.log_root)} if args.log_root else {}
     resume_from = find_checkpoint(find_run(args.task, args.load_run, **run_kw), args.checkpoint) if args.resume else None
+    init_from = find_checkpoint(Path(args.init_from), args.checkpoint) if args.init_from else None
     log_dir = new_run_dir(args.task, args.run_name, **run_kw) if group.is_main else None
     if log_dir:
         log_dir.mkdir(parents=True, exist_ok=True)
         (log_dir / "env_cfg.json").write_text(json.dumps(env_cfg.to_dict(), indent=2))
         (log_dir / "runner_cfg.json").write_text(json.dumps(runner_cfg.to_dict(), indent=2))
-        if resume_from:
-            record_resume(log_dir, resume_from)
+        if resume_from or init_from:
+            record_resume(log_dir, resume_from or init_from)
         print(f"[train] task {args.task}, {env_cfg.env.num_envs} envs x {group.world_size} process(es) on {device}, "
               f"{iterations} iterations -> {log_dir}")
     t0 = time.time()
@@ -129,6 +141,10 @@ def train(args: argparse.Namespace) -> Runner:
         runner.current_learning_iteration += 1
         if group.is_main:
             print(f"[train] resumed from {resume_from}; continuing at iteration {runner.current_learning_iteration}")
+    if init_from:
+        warm_start(runner, env, init_from, init_from.parent)
+        if group.is_main:
+            print(f"[train] weights from {init_from} (matched by observation term); optimizer fresh")
 
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
     if args.max_minutes is not None:

@@ -1,40 +1,69 @@
-"""The committed GPU jobs, dry-run on the CPU with a few worlds: sweep.sh trains every variant and hands its
-run back under $OUT; finish.sh ranks them by reach, continues the best, ships it with the reach recorded."""
+"""The committed GPU jobs, dry-run on the CPU with a few worlds: sweep.sh trains every variant and hands each run
+back as one tarball under $OUT (the device returns at most 8 files, two folders down); finish.sh ranks them by
+reach, continues the best, ships it with the reach recorded, and hands back the shipped folder as a tarball."""
 
 from __future__ import annotations
 
 import json
 import os
 import subprocess
+import tarfile
 
 from legged_catch import ROOT_DIR
 
-VARIANTS = ("base", "envs8k", "eager", "loose")
+VARIANTS = ("warm", "warm_eager")
+
+
+def _members(path) -> list[str]:
+    with tarfile.open(path) as tar:
+        return tar.getnames()
+
+
+def _read(path, suffix: str) -> dict:
+    with tarfile.open(path) as tar:
+        (member,) = [m for m in tar.getmembers() if m.name.endswith(suffix)]
+        return json.load(tar.extractfile(member))
 
 
 def test_sweep_then_finish_dry_run_on_the_cpu(tmp_path):
-    env = {**os.environ, "OUT": str(tmp_path / "out"), "SWEEP_LOGS": str(tmp_path / "logs")}
+    out = tmp_path / "out"
+    env = {**os.environ, "OUT": str(out), "SWEEP_LOGS": str(tmp_path / "logs")}
+    env.pop("PYTHONPATH", None)  # the GPU machine has no install of the project: the jobs put it on the path
     sweep = subprocess.run(["bash", "scripts/gpu/sweep.sh", "5", "4", "cpu", "1"], cwd=ROOT_DIR, env=env,
                            capture_output=True, text=True, timeout=900)
     assert sweep.returncode == 0, sweep.stdout + sweep.stderr
     for name in VARIANTS:
-        (run,) = (tmp_path / "out" / "runs" / name).iterdir()
-        assert [p.name for p in run.glob("model_*.pt")] == ["model_0.pt"] and (run / "env_cfg.json").is_file()
-    cfg = json.loads(next((tmp_path / "out" / "runs" / "eager").iterdir()).joinpath("env_cfg.json").read_text())
-    assert cfg["rewards"]["scales"]["catch_bonus"] == 6  # the variant's --cfg reached the run
-    assert json.loads(next((tmp_path / "out" / "runs" / "envs8k").iterdir()).joinpath("env_cfg.json")
-                      .read_text())["env"]["num_envs"] == 8
+        names = _members(out / f"run_{name}.tgz")
+        assert [n.rsplit("/", 1)[1] for n in names if "model_" in n] == ["model_0.pt"]
+        assert any(n.endswith("/env_cfg.json") for n in names) and any("/events." in n for n in names)
+        # the warm start is recorded, so that ship_policy.py counts the shipped tracker's training too
+        assert _read(out / f"run_{name}.tgz", "resumed_from.json")["checkpoint"] == "model.pt"
+    assert _read(out / "run_warm_eager.tgz", "env_cfg.json")["rewards"]["scales"]["catch_bonus"] == 6
+    assert {"train_warm.log", "train_warm_eager.log"} <= {n.removeprefix("./") for n in _members(out / "sweep_logs.tgz")}
 
     finish = subprocess.run(["bash", "scripts/gpu/finish.sh", "5", "12", "cpu", "1"], cwd=ROOT_DIR, env=env,
                             capture_output=True, text=True, timeout=900)
     assert finish.returncode == 0, finish.stdout + finish.stderr
-    ranking = (tmp_path / "out" / "ranking.txt").read_text().split()
-    assert ranking[-1] in VARIANTS
-    shipped = tmp_path / "out" / "shipped"
-    metrics = json.loads((shipped / "metrics.json").read_text())
+    assert len(list(out.iterdir())) <= 8 and all(p.is_file() for p in out.iterdir())
+    best = finish.stdout.split("finish: continuing ")[1].split()[0]
+    assert best in VARIANTS
+    assert any(n.endswith("model_1.pt") for n in _members(out / f"run_{best}_resumed.tgz"))
+    assert "ranking.txt" in {n.removeprefix("./") for n in _members(out / "finish_logs.tgz")}
+    metrics = _read(out / "shipped.tgz", "metrics.json")
     assert metrics["task"] == "anymal_c_catch_throws" and metrics["eval_task"] == "anymal_c_catch"
+    assert metrics["fine_tuned_from"]["training_iterations"] > 0  # the shipped tracker it started from
     assert [row["offset_b_m"] for row in metrics["reach"]["offsets"]][-2:] == [[0.0, 0.0, 0.1], [0.0, 0.0, -0.2]]
-    policy = json.loads((shipped / "policy.json").read_text())
+    policy = _read(out / "shipped.tgz", "policy.json")
     assert [t["name"] for t in policy["observation"]][:2] == ["impact_point_b", "time_to_impact"]
     assert policy["observation"][1]["clip"] == [0.0, 1.0]
-    assert (shipped / "policy.onnx").is_file() and (shipped / "learning_curve.png").is_file()
+    assert {"./policy.onnx", "./learning_curve.png", "./env_cfg.json", "./model.pt"} <= set(_members(out / "shipped.tgz"))
+
+
+def test_the_jobs_put_the_repository_on_the_path_and_pick_the_highest_checkpoint(tmp_path):
+    for n in (50, 127, 9):
+        (tmp_path / f"model_{n}.pt").write_bytes(b"")
+    probe = subprocess.run(["bash", "-c", f"source scripts/gpu/lib.sh && echo $PYTHONPATH && last_checkpoint {tmp_path}"],
+                           cwd=ROOT_DIR, env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"},
+                           capture_output=True, text=True, check=True)
+    path, last = probe.stdout.split()
+    assert path.split(":")[0] == str(ROOT_DIR) and last.endswith("model_127.pt")

@@ -13,8 +13,9 @@ def test_ship_policy_writes_every_artefact(trained_root, tmp_path):
     assert load_script("ship_policy").main(["--log_root", str(trained_root), "--load_run", first.name,
                                             "--device", "cpu", "--eval_envs", "6", "--out", str(tmp_path),
                                             "--eval_task", "anymal_c_catch_flat"]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["learning_curve.png", "metrics.json", "model.pt",
-                                                         "policy.json", "policy.onnx"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["env_cfg.json", "learning_curve.png", "metrics.json",
+                                                         "model.pt", "policy.json", "policy.onnx"]
+    assert (tmp_path / "env_cfg.json").read_text() == (first / "env_cfg.json").read_text()  # what --init_from reads
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["onnx_max_abs_diff"] < 1e-5 and metrics["training_iterations"] == 2
     assert 0.0 <= metrics["fall_rate"] <= 1.0 and metrics["num_samples"] >= 6

@@ -89,3 +89,15 @@ def test_time_budget_must_be_positive(capsys):
     with pytest.raises(SystemExit):
         load_script("train").main(["--max_minutes", "0"])
     assert "--max_minutes must be > 0" in capsys.readouterr().err
+
+
+def test_init_from_and_resume_exclude_each_other_and_the_folder_must_exist(capsys):
+    import pytest
+
+    train = load_script("train")
+    with pytest.raises(SystemExit):
+        train.main(["--resume", "--init_from", "resources/policies/anymal_c_catch"])
+    assert "give one" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train.main(["--init_from", "/no/such/run"])
+    assert "--init_from /no/such/run: no such folder" in capsys.readouterr().err
