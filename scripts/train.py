@@ -12,7 +12,8 @@
 
 Logs, TensorBoard events, the resolved configs and checkpoints go to logs/<task>/<time>_<run>/
 (written by rank 0 only). Ctrl-C (or SIGTERM) saves a checkpoint before exiting; so does the end of
---max_minutes (counted from the first iteration: model compile excluded). --resume continues
+--max_minutes (counted from the first iteration: model compile excluded) and of --max_wall_minutes (counted
+from the start, compile included: for calls with a hard time limit). --resume continues
 iteration count and optimizer state (on every rank). --init_from copies only the weights, term by term
 (legged_catch/training/warm_start.py), so a task with more observation terms starts from a trained one.
 """
@@ -35,6 +36,7 @@ from legged_catch.training.runs import find_checkpoint, find_run, new_run_dir, r
 from legged_catch.training.warm_start import warm_start
 
 CPU_DEFAULT_ENVS, CPU_DEFAULT_ITERATIONS = 16, 5
+LAUNCHED = time.time()  # --max_wall_minutes counts from here: the env build and compile included
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -53,6 +55,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--save_interval", type=int, default=None, help="checkpoint every N iterations")
     p.add_argument("--max_minutes", type=float, default=None,
                    help="stop after this many minutes of training (compile excluded), saving a checkpoint")
+    p.add_argument("--max_wall_minutes", type=float, default=None,
+                   help="stop training this many minutes after the script started, env build and compile included (for calls "
+                        "with a hard time limit: what follows the training still gets its time)")
     p.add_argument("--cfg", type=cfg_assignment, action="append", default=[], metavar="KEY.PATH=JSON",
                    help="override one env config value, e.g. rewards.scales.catch_bonus=6 (repeatable; "
                         "recorded in the run's env_cfg.json)")
@@ -64,8 +69,9 @@ def parse_args(argv=None) -> argparse.Namespace:
         p.error("--resume continues a run of this task; --init_from starts a new one from weights: give one")
     if args.init_from and not Path(args.init_from).is_dir():
         p.error(f"--init_from {args.init_from}: no such folder")
-    if args.max_minutes is not None and args.max_minutes <= 0:
-        p.error(f"--max_minutes must be > 0, got {args.max_minutes}")
+    for flag in ("max_minutes", "max_wall_minutes"):
+        if getattr(args, flag) is not None and getattr(args, flag) <= 0:
+            p.error(f"--{flag} must be > 0, got {getattr(args, flag)}")
     env_cfg, runner_cfg = task_registry.make_cfgs(args.task)
     for flag, cfg, assignments in (("--cfg", env_cfg, args.cfg), ("--runner_cfg", runner_cfg, args.runner_cfg)):
         for key, value in assignments:
@@ -96,11 +102,21 @@ def flush_logs(runner: Runner) -> None:
         writer.flush()
 
 
+def training_budget_s(args: argparse.Namespace, elapsed_s: float) -> float | None:
+    """Seconds of training left by --max_minutes (from now) and --max_wall_minutes (from launch, ``elapsed_s``
+    ago); None without either. At least a moment, so that a late start still saves a checkpoint."""
+    limits = [args.max_minutes * 60.0] if args.max_minutes is not None else []
+    if args.max_wall_minutes is not None:
+        limits.append(args.max_wall_minutes * 60.0 - elapsed_s)
+    return max(min(limits), 0.001) if limits else None
+
+
 def train(args: argparse.Namespace) -> Runner:
     """Build env and runner from ``args``, learn, and return the runner (checkpoints on rank 0)."""
     group = ProcessGroup.from_env()
-    if args.max_minutes is not None and group.distributed:
-        raise SystemExit("error: --max_minutes is for single-process runs (ranks would stop at different iterations)")
+    if (args.max_minutes is not None or args.max_wall_minutes is not None) and group.distributed:
+        raise SystemExit("error: --max_minutes and --max_wall_minutes are for single-process runs "
+                         "(ranks would stop at different iterations)")
     device = args.device or (f"cuda:{group.local_rank}" if group.distributed and torch.cuda.is_available()
                              else default_device())
     on_cpu = device == "cpu"
@@ -147,9 +163,10 @@ def train(args: argparse.Namespace) -> Runner:
             print(f"[train] weights from {init_from} (matched by observation term); optimizer fresh")
 
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
-    if args.max_minutes is not None:
+    budget_s = training_budget_s(args, time.time() - LAUNCHED)
+    if budget_s is not None:
         signal.signal(signal.SIGALRM, _raise_time_budget_reached)
-        signal.setitimer(signal.ITIMER_REAL, args.max_minutes * 60.0)
+        signal.setitimer(signal.ITIMER_REAL, budget_s)
     t1 = time.time()
     try:
         runner.learn(num_learning_iterations=iterations, init_at_random_ep_len=True)

@@ -8,11 +8,13 @@
 #   bash scripts/gpu/finish.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 5 min, 1024, cuda:0, no cap
 #   OUT=/tmp/dry bash scripts/gpu/finish.sh 5 12 cpu 1                     # CPU dry run after a dry sweep
 #   bash scripts/gpu/finish.sh 0                                          # ship the best as it is
+# The continued training stops 6.5 minutes after it started (FINISH_WALL_MINUTES), env build included, so that
+# the shipping (about 1.5 minutes) ends inside the device's 10-minute call.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/gpu/lib.sh
 minutes=${1:-5}; envs=${2:-1024}; device=${3:-cuda:0}; iterations=${4:-100000}
-logs=${SWEEP_LOGS:-logs/sweep}
+logs=${SWEEP_LOGS:-logs/sweep}; wall=${FINISH_WALL_MINUTES:-6.5}
 out=${OUT:-outputs}; task=anymal_c_catch_throws
 source scripts/gpu/variants.sh
 mkdir -p "$out" "$logs/finish"
@@ -46,7 +48,7 @@ if [[ $minutes != 0 ]]; then  # MINUTES 0: ship the best run as it is
   # shellcheck disable=SC2086
   python scripts/train.py --task $task --resume --load_run "$best_run" --log_root "$logs" --device "$device" \
     --num_envs "$best_envs" \
-    --seed 2 --max_iterations "$iterations" --max_minutes "$minutes" --run_name "${best}_resumed" $flags \
+    --seed 2 --max_iterations "$iterations" --max_minutes "$minutes" --max_wall_minutes "$wall" --run_name "${best}_resumed" $flags \
     > "$logs/finish/train_${best}_resumed.log" 2>&1
   grep -E '^\[train\]' "$logs/finish/train_${best}_resumed.log"
   shipped_run=$(run_of "${best}_resumed")

@@ -6,11 +6,14 @@
 # next time), so that a later call or session can resume or ship any of them.
 #
 #   bash scripts/gpu/sweep.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 4.5 min, 4096, cuda:0, no cap
+# Whatever the env build costs, training stops 8 minutes after it started (SWEEP_WALL_MINUTES), so that the
+# runs are packed inside the device's 10-minute call.
 #   OUT=/tmp/dry bash scripts/gpu/sweep.sh 5 4 cpu 1                      # CPU dry run: 4 worlds, 1 iteration
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/gpu/lib.sh
 minutes=${1:-4.5}; envs=${2:-4096}; device=${3:-cuda:0}; iterations=${4:-100000}
+wall=${SWEEP_WALL_MINUTES:-8}
 out=${OUT:-outputs}; logs=${SWEEP_LOGS:-logs/sweep}
 source scripts/gpu/variants.sh
 mkdir -p "$out" "$logs"
@@ -21,7 +24,7 @@ for entry in "${VARIANTS[@]}"; do
   IFS='|' read -r name factor flags <<< "$entry"
   # shellcheck disable=SC2086  # flags are words by design
   python scripts/train.py --task anymal_c_catch_throws --num_envs $(( envs * factor )) --device "$device" --seed 1 \
-    --max_iterations "$iterations" --max_minutes "$minutes" --run_name "$name" --log_root "$logs" $flags \
+    --max_iterations "$iterations" --max_minutes "$minutes" --max_wall_minutes "$wall" --run_name "$name" --log_root "$logs" $flags \
     > "$logs/train_$name.log" 2>&1 &
   pids+=($!)
   echo "sweep: started $name (pid $!): $(( envs * factor )) envs $flags"

@@ -101,3 +101,23 @@ def test_init_from_and_resume_exclude_each_other_and_the_folder_must_exist(capsy
     with pytest.raises(SystemExit):
         train.main(["--init_from", "/no/such/run"])
     assert "--init_from /no/such/run: no such folder" in capsys.readouterr().err
+
+
+def test_wall_budget_counts_the_time_before_training_and_the_tighter_limit_wins():
+    import argparse
+
+    budget = load_script("train").training_budget_s
+    args = lambda minutes, wall: argparse.Namespace(max_minutes=minutes, max_wall_minutes=wall)  # noqa: E731
+    assert budget(args(None, None), 100.0) is None
+    assert budget(args(5.0, None), 100.0) == 300.0
+    assert budget(args(5.0, 4.0), 100.0) == 140.0   # the build took 100 s of the 240 s
+    assert budget(args(1.0, 10.0), 100.0) == 60.0
+    assert budget(args(None, 1.0), 100.0) == 0.001  # past the limit already: stop at once, with a checkpoint
+
+
+def test_wall_budget_must_be_positive(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        load_script("train").main(["--max_wall_minutes", "-1"])
+    assert "--max_wall_minutes must be > 0" in capsys.readouterr().err
