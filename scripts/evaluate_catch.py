@@ -29,7 +29,8 @@ from legged_catch.eventsim.camera import CameraConfig
 from legged_catch.eventsim.simulator import SimulationConfig
 from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.__main__ import parse_args as parse_onboard_args
-from legged_catch.onboard.__main__ import parse_positive_int, parse_rate_hz, runner_config
+from legged_catch.onboard.__main__ import (parse_positive_int, parse_positive_metres, parse_rate_hz, parse_reach_gain,
+                                           runner_config)
 from legged_catch.onboard.estimate_delay import MEASURED, parse_latency_ms
 from legged_catch.onboard.linear_policy import write_linear_policy
 from legged_catch.onboard.net_target import parse_optional_seconds
@@ -126,6 +127,10 @@ def parse_args() -> argparse.Namespace:
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/onboard.md)")
     parser.add_argument("--commit-time-to-impact-s", type=float, default=None,
                         help="the runner's latest latch before the predicted impact, seconds (default: the runner's)")
+    parser.add_argument("--reach-gain", type=_checked_by(parse_reach_gain), default=None,
+                        help="the runner's gain on the last part of the reach (default: the runner's, 1; docs/onboard.md)")
+    parser.add_argument("--reach-gain-within-m", type=_checked_by(parse_positive_metres), default=None,
+                        help="the runner's distance below which --reach-gain acts (default: the runner's, 0.35)")
     parser.add_argument("--noise-filter-support", type=int, default=None,
                         help="the runner's frontend noise filter (default: the runner's, off; docs/perception.md)")
     parser.add_argument("--drop", type=_bounded(0.0, 1.0, "a share of datagrams in [0, 1]"), default=0.0,
@@ -229,7 +234,8 @@ def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
                         ("--strategy", args.strategy), ("--refine-until-s", args.refine_until_s),
                         ("--stable-latch-within-s", args.stable_latch_within_s),
                         ("--commit-time-to-impact-s", args.commit_time_to_impact_s),
-                        ("--noise-filter-support", args.noise_filter_support)):
+                        ("--noise-filter-support", args.noise_filter_support), ("--reach-gain", args.reach_gain),
+                        ("--reach-gain-within-m", args.reach_gain_within_m)):
         if value is not None:
             flags += [flag, str(value)]
     return tuple(flags)
@@ -329,6 +335,7 @@ def main() -> int:
               "estimator": args.estimator, "events": args.events, "frontend_rate_hz": onboard_args.frontend_rate_hz,
               "latency_ms": MEASURED if parse_latency_ms(args.latency_ms) is None else float(args.latency_ms),
               "drop": args.drop, "jitter_ms": args.jitter_ms, "strategy": onboard_args.strategy,
+              "reach_gain": onboard_args.reach_gain, "reach_gain_within_m": onboard_args.reach_gain_within_m,
               "actuator": args.actuator, "camera_pitch_up_deg": camera.pitch_up_deg,
               "seed": args.seed, "aim": args.aim, "runner_args": list(runner_flags),
               "throws_per_bin": args.throws_per_bin,

@@ -23,6 +23,7 @@ from legged_catch.onboard.event_feed import DEFAULT_EVENTS_TIMEOUT_S, EventFeed,
 from legged_catch.onboard.net_target import NetTargetConfig, parse_optional_seconds
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadataError
+from legged_catch.onboard.reach_gain import ReachGainConfig
 from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 from legged_catch.onboard.service import serve
 from legged_catch.onboard.target_strategies import TARGET_STRATEGIES, strategy_of
@@ -60,6 +61,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         default=RunnerConfig.estimate_latency_s,
                         help="act on an estimate this long (robot time) after its update, or 'measured': after the "
                              "update's own wall time (for a lock-step simulator; default 0: at once, as on the robot)")
+    parser.add_argument("--reach-gain", type=parse_reach_gain, default=ReachGainConfig.gain,
+                        help="within --reach-gain-within-m of the target (sideways), ask the policy for a point this "
+                             "many times as far from the net (default 1: the target itself; docs/onboard.md)")
+    parser.add_argument("--reach-gain-within-m", type=parse_positive_metres, default=ReachGainConfig.within_m,
+                        help="sideways net-to-target distance below which --reach-gain acts")
     parser.add_argument("--frontend-rate-hz", type=parse_rate_hz, default=1.0 / RunnerConfig.frontend_period_s,
                         help="estimator updates per second of robot time (default 100, the paper's rate)")
     parser.add_argument("--events", metavar="URI",
@@ -96,6 +102,28 @@ def parse_rate_hz(text: str) -> float:
     return rate
 
 
+def parse_reach_gain(text: str) -> float:
+    """A finite gain >= 1 (argparse type)."""
+    try:
+        gain = float(text)
+    except ValueError:
+        gain = math.nan
+    if not (math.isfinite(gain) and gain >= 1.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 1, got {text!r}")
+    return gain
+
+
+def parse_positive_metres(text: str) -> float:
+    """A positive, finite distance (argparse type)."""
+    try:
+        metres = float(text)
+    except ValueError:
+        metres = math.nan
+    if not (math.isfinite(metres) and metres > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive distance in metres, got {text!r}")
+    return metres
+
+
 def parse_positive_int(text: str) -> int:
     """A whole number >= 1 (argparse type)."""
     if not (text.isdigit() and int(text) >= 1):
@@ -125,7 +153,8 @@ def runner_config(args: argparse.Namespace, camera: CameraModel | None = None,
     return RunnerConfig(camera_width=camera.width, camera_height=camera.height, sensors_from_robot=not live,
                         T_base_camera=T_base_camera, events_timeout_s=args.events_timeout_s if live else None,
                         estimate_latency_s=args.estimate_latency_s, frontend_period_s=1.0 / args.frontend_rate_hz,
-                        target=TARGET_STRATEGIES[args.strategy].configure(target))
+                        target=TARGET_STRATEGIES[args.strategy].configure(target),
+                        reach_gain=ReachGainConfig(gain=args.reach_gain, within_m=args.reach_gain_within_m))
 
 
 def build(args: argparse.Namespace) -> tuple[OnboardRunner, EventSource | None, EventFeed | None]:

@@ -35,6 +35,7 @@ from legged_catch.onboard.messages import (
 from legged_catch.onboard.net_target import NetTargetConfig, NetTargetSelector
 from legged_catch.onboard.observation import ObservationBuilder, ObservationError
 from legged_catch.onboard.policy_metadata import PolicyMetadata, PolicyMetadataError
+from legged_catch.onboard.reach_gain import ReachGainConfig, commanded_target_b
 from legged_catch.onboard.safety import SafetyClamp
 
 
@@ -76,6 +77,7 @@ class RunnerConfig:
     # simulator stops the robot's clock while the frontend computes, so it needs the time counted here.
     estimate_latency_s: float | None = 0.0
     target: NetTargetConfig = field(default_factory=NetTargetConfig)
+    reach_gain: ReachGainConfig = field(default_factory=ReachGainConfig)  # what the policy is asked for (reach_gain.py)
     # With a live event source (``--events``): events and IMU come from it, not from the robot;
     # the camera pose is the base pose times this mount (4x4 T_base_camera, OpenCV camera axes),
     # and events older than ``events_timeout_s`` (robot time) at a policy step give the stance.
@@ -292,7 +294,8 @@ class OnboardRunner:
                 self._last_event_t_us is None or state.t_us - self._last_event_t_us > self.config.events_timeout_s * _US):
             return self.hold_stance(state.t_us, "events_stale")
         net_target_b = self.target.target_b(state.t_us, self._transform_world_base)
-        inputs = PolicyInputs(state, net_target_b, self.target.time_to_impact_s(state.t_us), self.previous_action)
+        asked_b = commanded_target_b(net_target_b, self.target.net_offset_b, self.config.reach_gain)
+        inputs = PolicyInputs(state, asked_b, self.target.time_to_impact_s(state.t_us), self.previous_action)
         self._forget_released_throw()
         try:
             obs = self.builder.build({name: TERM_SOURCES[name](inputs) for name in self.builder.term_names})

@@ -10,6 +10,7 @@ import pytest
 from legged_catch import ROOT_DIR
 from legged_catch.onboard.__main__ import runner_config
 from legged_catch.onboard.net_target import NetTargetConfig
+from legged_catch.onboard.reach_gain import ReachGainConfig
 
 SCRIPT = ROOT_DIR / "scripts/evaluate_catch.py"
 
@@ -43,7 +44,7 @@ def test_latch_flags_reach_the_runner_command_line(monkeypatch):
     monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--strategy", "refine", "--refine-until-s", "0.15",
                                       "--stable-latch-within-s", "none", "--commit-time-to-impact-s", "0.45",
                                       "--latency-ms", "measured", "--noise-filter-support", "2", "--frontend-rate-hz", "200",
-                                      "--latch-after-stable-updates", "6"])
+                                      "--latch-after-stable-updates", "6", "--reach-gain", "2", "--reach-gain-within-m", "0.3"])
     flags = evaluate.runner_args(evaluate.parse_args())
     assert runner_parse_args(["--policy", "policy.onnx", *flags]).noise_filter_support == 2
     config = runner_config(runner_parse_args(["--policy", "policy.onnx", *flags]))
@@ -51,17 +52,20 @@ def test_latch_flags_reach_the_runner_command_line(monkeypatch):
     assert config.target.refine_until_s == 0.15 and config.estimate_latency_s is None
     assert config.target.stable_latch_within_s is None and config.target.commit_time_to_impact_s == 0.45
     assert config.frontend_period_s == pytest.approx(0.005) and config.target.latch_after_stable_updates == 6
+    assert config.reach_gain == ReachGainConfig(gain=2.0, within_m=0.3)
     monkeypatch.setattr(sys, "argv", ["evaluate_catch.py"])
     defaults = runner_config(runner_parse_args(["--policy", "policy.onnx", *evaluate.runner_args(evaluate.parse_args())]))
     assert defaults.estimate_latency_s == 0.01  # the paper's 10 ms budget
     assert defaults.frontend_period_s == 0.01  # the paper's 100 Hz
     assert defaults.target == NetTargetConfig()  # the runner's own strategy and latch rule
+    assert defaults.reach_gain == ReachGainConfig()
 
 
 @pytest.mark.parametrize("flag, value", [("--stable-latch-within-s", "soon"), ("--commit-time-to-impact-s", "soon"),
                                          ("--latency-ms", "-3"), ("--drop", "1.5"), ("--jitter-ms", "nan"),
                                          ("--strategy", "lunge"), ("--events", "replayed"), ("--bins", "<20"),
-                                         ("--frontend-rate-hz", "-5"), ("--latch-after-stable-updates", "0")])
+                                         ("--frontend-rate-hz", "-5"), ("--latch-after-stable-updates", "0"),
+                                         ("--reach-gain", "0.9"), ("--reach-gain-within-m", "0")])
 def test_a_bad_value_is_refused_before_anything_starts(monkeypatch, capsys, flag, value):
     from tests.scripts.conftest import load_script
 
