@@ -94,17 +94,24 @@ def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums_counts: np
 def normalise_window(
     sums_counts: np.ndarray, offset_s: float, inverse_duration: float, out: np.ndarray, x0: int, y0: int, x1: int, y1: int,
 ) -> None:
-    """``out`` = (sum of (t - t_start)) / (count * dT) on the box (0 where empty), from the flat
-    canvas ``sums_counts`` (per pixel: the sum of the times since the anchor, the count;
-    ``offset_s`` = anchor - window start). Empty pixels hold exactly 0 in both, so 0 / 1 keeps
-    them 0. Row by row on 1-D slices, which the compiler vectorises (2-D indexing of the
-    output ran 3x slower)."""
-    width = out.shape[1]
-    offset, scale, one = _F32(offset_s), _F32(inverse_duration), _F32(1.0)
-    flat_out = out.reshape(-1)
-    for y in range(y0, y1):
-        start, stop = y * width + x0, y * width + x1
-        row, row_out = sums_counts[start:stop], flat_out[start:stop]
-        for i in range(stop - start):
-            count = row[i, 1]
-            row_out[i] = (count * offset + row[i, 0]) * scale / max(count, one)
+    """``out`` = (sum of (t - t_start)) / (count * dT) on the box and 0 outside it (every pixel is
+    written: ``out`` may be uninitialised), from the flat canvas ``sums_counts`` (per pixel: the
+    sum of the times since the anchor, the count; ``offset_s`` = anchor - window start). Empty
+    pixels hold exactly 0 in both, so 0 / 1 keeps them 0. Row by row on 1-D slices of the flat
+    buffer, which the compiler vectorises (2-D indexing ran 2.4x slower: its strided pair
+    loads stay scalar); writing the zeros here saves a separate pass over a fresh array."""
+    height, width = out.shape
+    offset, scale, one, zero = _F32(offset_s), _F32(inverse_duration), _F32(1.0), _F32(0.0)
+    flat_in, flat_out = sums_counts.reshape(-1), out.reshape(-1)
+    for y in range(height):
+        row_out = flat_out[y * width : (y + 1) * width]
+        if y < y0 or y >= y1:
+            row_out[:] = zero
+            continue
+        row_out[:x0] = zero
+        row_out[x1:] = zero
+        start = y * width + x0
+        pairs, box_out = flat_in[2 * start : 2 * (start + x1 - x0)], row_out[x0:x1]
+        for i in range(x1 - x0):
+            count = pairs[2 * i + 1]
+            box_out[i] = (count * offset + pairs[2 * i]) * scale / max(count, one)

@@ -204,7 +204,7 @@ class TimestampImager:
             turned = np.zeros(3)
         shape = (self._canvas_height, self._canvas_width)
         box = self._occupied_box()
-        normalised, counts = np.zeros(shape, dtype=np.float32), self._counts[:-1].reshape(shape)
+        normalised, counts = np.empty(shape, dtype=np.float32), self._counts[:-1].reshape(shape)
         normalise_window(self._sums_counts, (self._anchor_t_us - t_start_us) * 1e-6, 1.0 / duration_s, normalised, *box)
         crop = (slice(box[1], box[3]), slice(box[0], box[2]))
         occupied = self._n_occupied

@@ -72,7 +72,7 @@ def test_normalise_window_is_the_mean_time_since_the_window_start():
     counts[:-1][occupied] = rng.integers(1, 5, occupied.sum())
     sums[:] = counts * rng.random(counts.size) * 0.03  # seconds since the anchor
     sums[-1] = counts[-1] = 0
-    out = np.zeros((HEIGHT, WIDTH), np.float32)
+    out = np.full((HEIGHT, WIDTH), np.nan, np.float32)  # uninitialised: every pixel is written
     box = (10, 20, WIDTH - 30, HEIGHT - 5)
     normalise_window(sums_counts, 0.004, 1.0 / 0.035, out, *box)
     c, s = counts[:-1].reshape(HEIGHT, WIDTH), sums[:-1].reshape(HEIGHT, WIDTH)
@@ -81,7 +81,7 @@ def test_normalise_window_is_the_mean_time_since_the_window_start():
     np.testing.assert_allclose(out[inner], expected[inner], rtol=1e-5, atol=1e-6)
     outer = np.ones_like(out, dtype=bool)
     outer[inner] = False
-    assert not out[outer].any()  # nothing written outside the box
+    assert not out[outer].any()  # zeros outside the box
 
 
 def test_imager_box_holds_every_event_and_occupancy_stays_exact():
