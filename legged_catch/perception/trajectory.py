@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
+import numba
 import numpy as np
 
 GRAVITY_WORLD_M_S2 = (0.0, 0.0, -9.81)
@@ -49,6 +50,11 @@ class RansacConfig:
     # that the noisy monocular depth counts less than the bearing (and gravity's curvature).
     refit_metric: Literal["euclidean", "lambda"] = "euclidean"
 
+    @property
+    def inverse_variances(self) -> np.ndarray:
+        """The inlier metric's weights of the camera axes x, y and z (the optical axis)."""
+        return 1.0 / np.array([self.sigma_xy2, self.sigma_xy2, self.sigma_z2])
+
 
 def required_iterations(inlier_ratio: float, confidence: float, max_iterations: int) -> int:
     """Iterations needed so that a pair of inliers is drawn with probability ``confidence``."""
@@ -60,21 +66,36 @@ def required_iterations(inlier_ratio: float, confidence: float, max_iterations: 
     return int(min(max_iterations, np.ceil(np.log(1.0 - confidence) / np.log(1.0 - pair_ratio))))
 
 
-def weighted_residuals(residuals: np.ndarray, rotations_wc: np.ndarray, config: RansacConfig) -> np.ndarray:
-    """||r||_Lambda for residuals (..., N, 3) of points whose cameras had rotations (N, 3, 3)."""
-    in_camera = np.einsum("nji,...nj->...ni", rotations_wc, residuals)  # R_WC^T r
-    scale = 1.0 / np.array([config.sigma_xy2, config.sigma_xy2, config.sigma_z2])
-    return np.sqrt(np.einsum("...i,i,...i->...", in_camera, scale, in_camera))
-
-
-def _pair_solutions(tau: np.ndarray, points: np.ndarray, i: np.ndarray, j: np.ndarray, gravity: np.ndarray):
-    """(p0, v0) of the parabolas through the point pairs (i, j), shapes (B, 3)."""
-    gravity_term = 0.5 * gravity * tau[:, None] ** 2
-    shifted = points - gravity_term  # = p0 + v0 tau
-    dt = (tau[j] - tau[i])[:, None]
-    v0 = (shifted[j] - shifted[i]) / dt
-    p0 = shifted[i] - v0 * tau[i][:, None]
-    return p0, v0
+# Compiled (or loaded from numba's cache) at import. In numpy a batch of hypotheses was about
+# 15 array operations with (B, N, 3) temporaries; compiled, a point's distance is a few scalars.
+@numba.njit("f8[:, ::1](f8[::1], f8[:, ::1], f8[:, :, ::1], i8[::1], i8[::1], f8[::1], f8[::1])", cache=True, nogil=True)
+def pair_distances(tau: np.ndarray, points: np.ndarray, rotations_wc: np.ndarray, i: np.ndarray, j: np.ndarray,
+                   gravity: np.ndarray, inverse_variances: np.ndarray) -> np.ndarray:
+    """||p_n - x_b(tau_n)||_Lambda (B, N): the distance of every point from the parabola x_b
+    through the point pair (i_b, j_b) (of distinct times), under Lambda = R_WC
+    diag(inverse_variances) R_WC^T of each point's camera (the residual turned into the camera,
+    its components weighted)."""
+    n, b = tau.size, i.size
+    shifted = np.empty((n, 3))  # points - g tau^2 / 2 = p0 + v0 tau
+    for k in range(n):
+        for a in range(3):
+            shifted[k, a] = points[k, a] - 0.5 * gravity[a] * tau[k] ** 2
+    distances = np.empty((b, n))
+    p0, v0, residual = np.empty(3), np.empty(3), np.empty(3)
+    for h in range(b):
+        dt = tau[j[h]] - tau[i[h]]
+        for a in range(3):
+            v0[a] = (shifted[j[h], a] - shifted[i[h], a]) / dt
+            p0[a] = shifted[i[h], a] - v0[a] * tau[i[h]]
+        for k in range(n):
+            for a in range(3):
+                residual[a] = points[k, a] - (p0[a] + v0[a] * tau[k] + 0.5 * gravity[a] * tau[k] ** 2)
+            total = 0.0
+            for c in range(3):  # (R_WC^T r)_c: the residual along camera axis c
+                along = rotations_wc[k, 0, c] * residual[0] + rotations_wc[k, 1, c] * residual[1] + rotations_wc[k, 2, c] * residual[2]
+                total += along * inverse_variances[c] * along
+            distances[h, k] = np.sqrt(total)
+    return distances
 
 
 def least_squares_parabola(
@@ -101,8 +122,7 @@ def least_squares_parabola(
 
 def inlier_metrics(rotations_wc: np.ndarray, config: "RansacConfig") -> np.ndarray:
     """Lambda = R_WC diag(s_xy^2, s_xy^2, s_z^2)^-1 R_WC^T for each camera rotation (N, 3, 3)."""
-    inverse_variances = 1.0 / np.array([config.sigma_xy2, config.sigma_xy2, config.sigma_z2])
-    return np.einsum("nij,j,nkj->nik", rotations_wc, inverse_variances, rotations_wc)
+    return np.einsum("nij,j,nkj->nik", rotations_wc, config.inverse_variances, rotations_wc)
 
 
 def fit_trajectory(
@@ -115,16 +135,17 @@ def fit_trajectory(
 ) -> tuple[Trajectory | None, np.ndarray]:
     """RANSAC + refit; returns the trajectory (t0 = first detection) and the best inlier mask."""
     t_us = np.asarray(t_us, dtype=np.int64)
-    points = np.asarray(points_world, dtype=float)
+    points = np.ascontiguousarray(points_world, dtype=float)
     n = t_us.shape[0]
     if points.shape != (n, 3) or rotations_wc.shape != (n, 3, 3):
         raise ValueError(f"need (N,) times, (N, 3) points and (N, 3, 3) rotations, got {t_us.shape}, {points.shape}, {rotations_wc.shape}")
     no_inliers = np.zeros(n, dtype=bool)
-    if n < 2 or np.unique(t_us).size < 2:
+    if n < 2 or not (t_us != t_us[0]).any():  # a parabola needs two distinct times
         return None, no_inliers
     gravity = np.asarray(gravity, dtype=float)
     t0_us = int(t_us[0])
     tau = (t_us - t0_us) * 1e-6
+    rotations, inverse_variances = np.ascontiguousarray(rotations_wc, dtype=float), config.inverse_variances
     best_mask, best_count = no_inliers, 0
     needed, done = config.max_iterations, 0
     while done < needed:
@@ -135,16 +156,15 @@ def fit_trajectory(
         done += batch
         if not distinct.any():
             continue
-        p0, v0 = _pair_solutions(tau, points, i[distinct], j[distinct], gravity)
-        predicted = p0[:, None, :] + v0[:, None, :] * tau[None, :, None] + 0.5 * gravity * tau[None, :, None] ** 2
-        inliers = weighted_residuals(points[None] - predicted, rotations_wc, config) <= config.inlier_threshold_m
+        inliers = pair_distances(tau, points, rotations, i[distinct], j[distinct], gravity, inverse_variances) <= config.inlier_threshold_m
         counts = inliers.sum(axis=1)
         top = int(np.argmax(counts))
         if counts[top] > best_count:
             best_count, best_mask = int(counts[top]), inliers[top]
             needed = required_iterations(best_count / n, config.confidence, config.max_iterations)
-    if best_count < 2 or np.unique(tau[best_mask]).size < 2:
+    inlier_tau = tau[best_mask]
+    if best_count < 2 or not (inlier_tau != inlier_tau[0]).any():
         return None, best_mask
     metrics = inlier_metrics(rotations_wc[best_mask], config) if config.refit_metric == "lambda" else None
-    p0, v0 = least_squares_parabola(tau[best_mask], points[best_mask], gravity, metrics)
+    p0, v0 = least_squares_parabola(inlier_tau, points[best_mask], gravity, metrics)
     return Trajectory(p0=p0, v0=v0, t0_us=t0_us), best_mask

@@ -10,8 +10,8 @@ from legged_catch.perception.trajectory import (
     Trajectory,
     fit_trajectory,
     least_squares_parabola,
+    pair_distances,
     required_iterations,
-    weighted_residuals,
 )
 
 P0 = np.array([4.0, 0.3, 1.2])
@@ -72,8 +72,26 @@ def test_inlier_metric_weights_camera_depth_less():
     rotation = cv2.Rodrigues(np.array([0.2, -0.5, 0.3]))[0]
     along_z = rotation @ np.array([0.0, 0.0, 1.0])  # camera optical axis in the world
     along_x = rotation @ np.array([1.0, 0.0, 0.0])
-    distances = weighted_residuals(np.stack([along_z, along_x])[None] * 0.5, np.stack([rotation, rotation]), config)
-    np.testing.assert_allclose(distances[0], [0.5 / np.sqrt(5.0), 0.5])
+    tau = np.array([0.0, 0.1, 0.2, 0.3])
+    gravity = np.asarray(GRAVITY_WORLD_M_S2)
+    points = Trajectory(P0, V0, 0).position(tau * 1e6) + np.stack([0 * along_z, 0 * along_z, 0.5 * along_z, 0.5 * along_x])
+    # The parabola through points 0 and 1 is the true one: points 2 and 3 lie 0.5 m off it.
+    distances = pair_distances(tau, points, np.repeat(rotation[None], 4, axis=0), np.array([0]), np.array([1]), gravity, config.inverse_variances)
+    np.testing.assert_allclose(distances[0], [0.0, 0.0, 0.5 / np.sqrt(5.0), 0.5], atol=1e-12)
+
+
+def test_pair_distances_are_the_metric_of_the_residuals_from_each_pair_parabola():
+    t_us, points, rotations, _ = _noisy_throw(4, n=12)
+    tau, gravity, config = (t_us - t_us[0]) * 1e-6, np.asarray(GRAVITY_WORLD_M_S2), RansacConfig()
+    i, j = np.array([0, 3, 11]), np.array([5, 2, 7])
+    distances = pair_distances(tau, points, rotations, i, j, gravity, config.inverse_variances)
+    for h in range(i.size):  # the parabola through two points, then Lambda of each residual
+        v0 = (points[j[h]] - points[i[h]] - 0.5 * gravity * (tau[j[h]] ** 2 - tau[i[h]] ** 2)) / (tau[j[h]] - tau[i[h]])
+        p0 = points[i[h]] - v0 * tau[i[h]] - 0.5 * gravity * tau[i[h]] ** 2
+        residuals = points - Trajectory(p0, v0, 0).position(tau * 1e6, gravity)
+        in_camera = np.einsum("nji,nj->ni", rotations, residuals)
+        np.testing.assert_allclose(distances[h], np.sqrt((in_camera**2 * config.inverse_variances).sum(axis=1)), rtol=1e-9, atol=1e-12)
+    assert distances[0, 0] < 1e-12 and distances[0, 5] < 1e-12  # the pair lies on its parabola
 
 
 def test_adaptive_iteration_count():
