@@ -108,9 +108,9 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
 
     Smoothing and thresholding run on T / dT itself: rho is T / dT minus a constant, so the
     Gaussian of rho is the rho of the Gaussian, and ``rho > theta`` is a threshold on T / dT.
-    The smoothing and the threshold run on the image's occupied box (:attr:`TimestampImage.box`),
-    the clean-up on the box of the thresholded pixels (plus the reach of its kernels), which is
-    all each can change.
+    The smoothing, the threshold and the opening's erosion run on the image's occupied box
+    (:attr:`TimestampImage.box`), the rest of the clean-up on the box of the eroded mask (plus
+    the reach of its kernels), which is all each can change.
     """
     normalised = image.normalised_t
     height, width = normalised.shape
@@ -134,22 +134,29 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         smoothed = cv2.sepFilter2D(region, cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
     above = np.greater(smoothed, threshold).view(np.uint8)
-    left, top, box_width, box_height = cv2.boundingRect(above)
-    if not (box_width and box_height):
+    # The opening's erosion first, on the whole region: isolated pixels that pass the threshold
+    # spread over the view while the erosion keeps only the blobs (the ball), so the rest of the
+    # clean-up runs on the box of what it keeps (grown by the clean-up's reach).
+    eroded = erode_for_opening(above, config)
+    box = _bounding_box(eroded, config.margin_px)
+    if box is None:
         return Foreground.empty(normalised.shape)
-    margin = config.margin_px
-    rows = slice(max(0, top - margin), top + box_height + margin)
-    columns = slice(max(0, left - margin), left + box_width + margin)
-    mask = clean_mask(above[rows, columns], region[rows, columns] > threshold, config)
-    # Isolated pixels that passed the threshold can spread its box over the view while the
-    # opening leaves only the ball: everything downstream works on the box of what is left.
-    left, top, box_width, box_height = cv2.boundingRect(mask)
-    if not (box_width and box_height):
+    mask = finish_clean_up(eroded[box], region[box] > threshold, config)
+    # Everything downstream works on the box of the cleaned mask.
+    tight = _bounding_box(mask, 0)
+    if tight is None:
         return Foreground.empty(normalised.shape)
-    rows = slice(rows.start + top, rows.start + top + box_height)
-    columns = slice(columns.start + left, columns.start + left + box_width)
-    mask = mask[top : top + box_height, left : left + box_width]
-    return Foreground(mask, image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
+    rows = slice(box[0].start + tight[0].start, box[0].start + tight[0].stop)
+    columns = slice(box[1].start + tight[1].start, box[1].start + tight[1].stop)
+    return Foreground(mask[tight], image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
+
+
+def _bounding_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
+    """(rows, columns) of the box of the mask's pixels grown by ``margin`` (within the mask), or None if it has none."""
+    left, top, width, height = cv2.boundingRect(mask)
+    if not (width and height):
+        return None
+    return slice(max(0, top - margin), top + height + margin), slice(max(0, left - margin), left + width + margin)
 
 
 @lru_cache(maxsize=8)
@@ -159,13 +166,23 @@ def gaussian_taps(size: int, sigma: float) -> np.ndarray:
     return cv2.getGaussianKernel(size, sigma, cv2.CV_32F)
 
 
-def clean_mask(mask: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:
-    """Open, give back the rim (pixels whose own T passes, ``above_threshold``), close."""
-    if config.open_px > 1:
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((config.open_px, config.open_px), np.uint8))
+def erode_for_opening(mask: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """The first half of the opening (:func:`finish_clean_up` does the rest)."""
+    return cv2.erode(mask, _square(config.open_px)) if config.open_px > 1 else mask
+
+
+def finish_clean_up(eroded: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """Complete the opening of the ``eroded`` mask, give back the rim (pixels whose own T
+    passes, ``above_threshold``), close."""
+    mask = cv2.dilate(eroded, _square(config.open_px)) if config.open_px > 1 else eroded
     if config.recover_px > 0:
-        grown = cv2.dilate(mask, np.ones((2 * config.recover_px + 1,) * 2, np.uint8))
+        grown = cv2.dilate(mask, _square(2 * config.recover_px + 1))
         mask = grown & above_threshold.view(np.uint8)
     if config.close_px > 1:
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((config.close_px, config.close_px), np.uint8))
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _square(config.close_px))
     return mask
+
+
+@lru_cache(maxsize=8)
+def _square(size: int) -> np.ndarray:
+    return np.ones((size, size), np.uint8)
