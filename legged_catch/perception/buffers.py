@@ -51,6 +51,10 @@ class ImuBuffer:
         self._t = np.zeros(0, dtype=np.int64)
         self._gyro = np.zeros((0, 3))
         self._angle = np.zeros((0, 3))  # integral of the rate since the first sample (trapezoids)
+        # What angle_at interpolates, kept as np.interp takes it (float times, one contiguous
+        # array per axis): converted once per packet instead of on every query.
+        self._t_float = np.zeros(0)
+        self._angle_by_axis = np.zeros((3, 0))
         self.last_t_us: int | None = None
 
     def append(self, packet: ImuPacket) -> None:
@@ -69,14 +73,15 @@ class ImuBuffer:
         keep = self._t > self.last_t_us - self._history_us
         keep[-1] = True
         self._t, self._gyro, self._angle = self._t[keep], self._gyro[keep], self._angle[keep]
+        self._t_float, self._angle_by_axis = self._t.astype(np.float64), np.ascontiguousarray(self._angle.T)
 
     def mean_gyro(self, t_start_us: int, t_end_us: int) -> np.ndarray:
         """Mean rate of the samples in the window; the nearest sample if none; zero without IMU."""
         if self._t.size == 0:
             return np.zeros(3)
-        inside = (self._t > t_start_us) & (self._t <= t_end_us)
-        if inside.any():
-            return self._gyro[inside].mean(axis=0)
+        first, stop = np.searchsorted(self._t, (t_start_us, t_end_us), side="right")  # times are sorted
+        if stop > first:
+            return self._gyro[first:stop].mean(axis=0)
         nearest = int(np.argmin(np.abs(self._t - t_end_us)))
         return self._gyro[nearest].copy()
 
@@ -87,11 +92,15 @@ class ImuBuffer:
         t = np.asarray(t_us, dtype=np.float64)
         if self._t.size == 0:
             return np.zeros((t.size, 3))
-        samples = self._t.astype(np.float64)
-        angle = np.column_stack([np.interp(t, samples, self._angle[:, k]) for k in range(3)])
+        samples = self._t_float
+        angle = np.empty((t.size, 3))
+        for k in range(3):
+            angle[:, k] = np.interp(t, samples, self._angle_by_axis[k])
         before, after = t < samples[0], t > samples[-1]
-        angle[before] += (t[before] - samples[0])[:, None] * 1e-6 * self._gyro[0]
-        angle[after] += (t[after] - samples[-1])[:, None] * 1e-6 * self._gyro[-1]
+        if before.any():
+            angle[before] += (t[before] - samples[0])[:, None] * 1e-6 * self._gyro[0]
+        if after.any():
+            angle[after] += (t[after] - samples[-1])[:, None] * 1e-6 * self._gyro[-1]
         return angle
 
 

@@ -98,7 +98,7 @@ class Components:
     flows: np.ndarray  # (K, 2) mean flow
     rhos: np.ndarray  # (K,) mean rho
     sizes: np.ndarray  # (K,) pixel counts
-    pixel_xy: np.ndarray  # (P, 2) image coordinates of the kept pixels
+    pixel_xy: np.ndarray  # (P, 2) float32 image coordinates of the kept pixels
     pixel_component: np.ndarray  # (P,) index into the K components
 
 
@@ -114,21 +114,20 @@ def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarr
     label_to_component = np.full(n_labels, -1)
     label_to_component[keep] = np.arange(keep.size)
     component = label_to_component[labels[ys, xs]]
-    kept = component >= 0
-    ys, xs, component = ys[kept], xs[kept], component[kept]
+    if keep.size < n_labels - 1:  # drop the pixels of the blobs not kept
+        kept = component >= 0
+        ys, xs, component = ys[kept], xs[kept], component[kept]
     sizes = np.bincount(component, minlength=keep.size).astype(float)
 
     def component_mean(image: np.ndarray) -> np.ndarray:
         return np.bincount(component, weights=image[ys, xs], minlength=keep.size) / sizes
 
     x0, y0 = foreground.origin  # the mask's box in the image
-    rects = np.column_stack([
-        stats[keep, cv2.CC_STAT_LEFT] + x0, stats[keep, cv2.CC_STAT_TOP] + y0,
-        stats[keep, cv2.CC_STAT_LEFT] + x0 + stats[keep, cv2.CC_STAT_WIDTH], stats[keep, cv2.CC_STAT_TOP] + y0 + stats[keep, cv2.CC_STAT_HEIGHT],
-    ]).astype(float)
+    left_top = stats[keep, :2] + (x0, y0)
+    rects = np.hstack([left_top, left_top + stats[keep, 2:4]]).astype(float)
     return Components(
         rects=rects, flows=np.column_stack([component_mean(flow_u), component_mean(flow_v)]), rhos=component_mean(foreground.rho),
-        sizes=sizes, pixel_xy=np.column_stack([xs + x0, ys + y0]), pixel_component=component,
+        sizes=sizes, pixel_xy=np.column_stack([xs + x0, ys + y0]).astype(np.float32), pixel_component=component,
     )
 
 
@@ -148,18 +147,21 @@ def cluster_components(components: Components, config: ClusteringConfig) -> np.n
 
 def _box(components: Components, members: np.ndarray) -> ObjectBox:
     """Rotated rect and mean motion of the components flagged in ``members``."""
-    points = components.pixel_xy[members[components.pixel_component]].astype(np.float32)
+    points = components.pixel_xy[members[components.pixel_component]]
     (cu, cv), (w, h), angle = cv2.minAreaRect(points)
     weights = components.sizes[members]
+    total = weights.sum()  # the means weighted by size as np.average takes them, without its overhead
+    flow = (components.flows[members] * weights[:, None]).sum(axis=0) / total
     rects = components.rects[members]
+    low, high = rects[:, :2].min(axis=0), rects[:, 2:].max(axis=0)
     return ObjectBox(
         center=(float(cu), float(cv)),
         size=(float(w) + 1.0, float(h) + 1.0),  # pixel centres -> pixel extents
         angle_deg=float(angle),
         pixel_count=int(points.shape[0]),
-        flow=tuple(float(f) for f in np.average(components.flows[members], axis=0, weights=weights)),
-        rho=float(np.average(components.rhos[members], weights=weights)),
-        bounds=(int(rects[:, 0].min()), int(rects[:, 1].min()), int(rects[:, 2].max()), int(rects[:, 3].max())),
+        flow=(float(flow[0]), float(flow[1])),
+        rho=float((components.rhos[members] * weights).sum() / total),
+        bounds=(int(low[0]), int(low[1]), int(high[0]), int(high[1])),
         pixels=points,
     )
 

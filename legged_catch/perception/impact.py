@@ -62,6 +62,7 @@ class MedianImpactFilter:
         if window < 1:
             raise ValueError(f"median window must be >= 1, got {window}")
         self._estimates: deque[np.ndarray] = deque(maxlen=window)
+        self._median: np.ndarray | None = None  # taken once per push: it is read every update
 
     def __len__(self) -> int:
         return len(self._estimates)
@@ -69,14 +70,16 @@ class MedianImpactFilter:
     def push(self, estimate: np.ndarray) -> np.ndarray:
         """Add one estimate and return the filtered impact point."""
         self._estimates.append(np.asarray(estimate, dtype=float))
+        ordered = np.sort(np.stack(self._estimates), axis=0)
+        middle = len(ordered) // 2  # np.median's value, without its overhead on a few points
+        self._median = ordered[middle] if len(ordered) % 2 else 0.5 * (ordered[middle - 1] + ordered[middle])
         return self.value()
 
     def value(self) -> np.ndarray | None:
         """Current median, or None before the first estimate."""
-        if not self._estimates:
-            return None
-        return np.median(np.stack(self._estimates), axis=0)
+        return None if self._median is None else self._median.copy()
 
     def reset(self) -> None:
         """Forget the throw (a new one has started)."""
         self._estimates.clear()
+        self._median = None
