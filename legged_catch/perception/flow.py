@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import cv2
+import numba
 import numpy as np
 
 from legged_catch.perception.segmentation import Foreground
@@ -61,19 +62,53 @@ def lucas_kanade(previous: np.ndarray, current: np.ndarray, config: FlowConfig) 
         raise ValueError(f"flow images differ in shape: {previous.shape} vs {current.shape}")
     i0 = _box(previous.astype(np.float32, copy=False), config.prefilter_px)
     i1 = _box(current.astype(np.float32, copy=False), config.prefilter_px)
-    mean_image = 0.5 * (i0 + i1)
+    mean_image, it = np.empty_like(i0), np.empty_like(i0)
+    _mean_and_difference(i0, i1, mean_image, it)
     ix = cv2.Sobel(mean_image, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
     iy = cv2.Sobel(mean_image, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
-    it = i1 - i0
-    window = config.window_px
-    sxx, syy, sxy = _box(ix * ix, window), _box(iy * iy, window), _box(ix * iy, window)
-    sxt, syt = _box(ix * it, window), _box(iy * it, window)
-    det = sxx * syy - sxy * sxy
-    valid = det > config.min_determinant
-    safe_det = np.where(valid, det, 1.0)
-    u = np.where(valid, (sxy * syt - syy * sxt) / safe_det, 0.0).astype(np.float32)
-    v = np.where(valid, (sxy * sxt - sxx * syt) / safe_det, 0.0).astype(np.float32)
+    products = np.empty((5,) + i0.shape, dtype=np.float32)
+    _gradient_products(ix, iy, it, products)
+    sums = np.empty_like(products)
+    for k in range(5):  # sxx, syy, sxy, sxt, syt
+        cv2.boxFilter(products[k], cv2.CV_32F, (config.window_px, config.window_px), dst=sums[k], borderType=cv2.BORDER_REPLICATE)
+    u, v = np.empty_like(i0), np.empty_like(i0)
+    _solve_structure_tensor(sums, config.min_determinant, u, v)
     return _box(u, config.postfilter_px), _box(v, config.postfilter_px)
+
+
+# The per-pixel arithmetic between OpenCV's filters, compiled (about 25 numpy passes with
+# temporaries before); float32 and in numpy's order, without fast-math, so the flow is the same.
+@numba.njit("void(f4[:, ::1], f4[:, ::1], f4[:, ::1], f4[:, ::1])", cache=True, nogil=True)
+def _mean_and_difference(i0: np.ndarray, i1: np.ndarray, mean: np.ndarray, difference: np.ndarray) -> None:
+    half = np.float32(0.5)
+    for r in range(i0.shape[0]):
+        for c in range(i0.shape[1]):
+            mean[r, c] = half * (i0[r, c] + i1[r, c])
+            difference[r, c] = i1[r, c] - i0[r, c]
+
+
+@numba.njit("void(f4[:, ::1], f4[:, ::1], f4[:, ::1], f4[:, :, ::1])", cache=True, nogil=True)
+def _gradient_products(ix: np.ndarray, iy: np.ndarray, it: np.ndarray, out: np.ndarray) -> None:
+    """The structure tensor's and the temporal terms' products: xx, yy, xy, xt, yt."""
+    for r in range(ix.shape[0]):
+        for c in range(ix.shape[1]):
+            x, y, t = ix[r, c], iy[r, c], it[r, c]
+            out[0, r, c], out[1, r, c], out[2, r, c], out[3, r, c], out[4, r, c] = x * x, y * y, x * y, x * t, y * t
+
+
+@numba.njit("void(f4[:, :, ::1], f8, f4[:, ::1], f4[:, ::1])", cache=True, nogil=True)
+def _solve_structure_tensor(sums: np.ndarray, min_determinant: float, u: np.ndarray, v: np.ndarray) -> None:
+    """The 2x2 solve per pixel (Cramer's rule); zero flow where the determinant is too small."""
+    smallest, zero = np.float32(min_determinant), np.float32(0.0)
+    for r in range(u.shape[0]):
+        for c in range(u.shape[1]):
+            sxx, syy, sxy, sxt, syt = sums[0, r, c], sums[1, r, c], sums[2, r, c], sums[3, r, c], sums[4, r, c]
+            det = sxx * syy - sxy * sxy
+            if det > smallest:
+                u[r, c] = (sxy * syt - syy * sxt) / det
+                v[r, c] = (sxy * sxt - sxx * syt) / det
+            else:
+                u[r, c] = v[r, c] = zero
 
 
 def _flow_inside(previous: np.ndarray, current: np.ndarray, x0: int, y0: int, x1: int, y1: int, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:

@@ -21,6 +21,34 @@ def test_lucas_kanade_recovers_subpixel_shift():
     assert abs(v[60, 80] + 0.8) < 0.2
 
 
+def _numpy_lucas_kanade(previous, current, config):
+    """The same LK written as numpy array operations (the compiled steps must match it)."""
+    def box(image, size):
+        return cv2.boxFilter(image, cv2.CV_32F, (size, size), borderType=cv2.BORDER_REPLICATE)
+    i0, i1 = box(previous, config.prefilter_px), box(current, config.prefilter_px)
+    mean_image = 0.5 * (i0 + i1)
+    ix = cv2.Sobel(mean_image, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
+    iy = cv2.Sobel(mean_image, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
+    it = i1 - i0
+    w = config.window_px
+    sxx, syy, sxy, sxt, syt = box(ix * ix, w), box(iy * iy, w), box(ix * iy, w), box(ix * it, w), box(iy * it, w)
+    det = sxx * syy - sxy * sxy
+    valid = det > config.min_determinant
+    safe = np.where(valid, det, 1.0)
+    u = np.where(valid, (sxy * syt - syy * sxt) / safe, 0.0).astype(np.float32)
+    v = np.where(valid, (sxy * sxt - sxx * syt) / safe, 0.0).astype(np.float32)
+    return box(u, config.postfilter_px), box(v, config.postfilter_px)
+
+
+def test_lucas_kanade_is_the_numpy_formulation_bit_for_bit():
+    rng = np.random.default_rng(5)
+    previous = (_blob((70, 90), (40.0, 30.0)) + 0.1 * rng.random((70, 90))).astype(np.float32)
+    current = (_blob((70, 90), (41.2, 30.5)) + 0.1 * rng.random((70, 90))).astype(np.float32)
+    previous[:, :40] = current[:, :40] = 0.3  # no texture there: the determinant gate is exercised too
+    for got, want in zip(lucas_kanade(previous, current, FlowConfig()), _numpy_lucas_kanade(previous, current, FlowConfig())):
+        np.testing.assert_array_equal(got, want)
+
+
 def test_foreground_flow_is_zero_outside_the_box():
     shape = (240, 320)
     previous, current = _blob(shape, (100.0, 100.0)), _blob(shape, (101.0, 100.0))
