@@ -108,8 +108,8 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
 
     Smoothing and thresholding run on T / dT itself: rho is T / dT minus a constant, so the
     Gaussian of rho is the rho of the Gaussian, and ``rho > theta`` is a threshold on T / dT.
-    The smoothing, the threshold and the opening's erosion run on the image's occupied box
-    (:attr:`TimestampImage.box`), the rest of the clean-up on the box of the eroded mask (plus
+    The smoothing and the threshold run on the image's occupied box (:attr:`TimestampImage.box`),
+    the clean-up on the box of the thresholded pixels and then of what its erosion keeps (plus
     the reach of its kernels), which is all each can change.
     """
     normalised = image.normalised_t
@@ -134,29 +134,40 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         smoothed = cv2.sepFilter2D(region, cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
     above = np.greater(smoothed, threshold).view(np.uint8)
-    # The opening's erosion first, on the whole region: isolated pixels that pass the threshold
-    # spread over the view while the erosion keeps only the blobs (the ball), so the rest of the
-    # clean-up runs on the box of what it keeps (grown by the clean-up's reach).
-    eroded = erode_for_opening(above, config)
-    box = _bounding_box(eroded, config.margin_px)
-    if box is None:
+    # Isolated pixels that pass the threshold can spread over the view while the opening keeps
+    # only the blobs (the ball): its erosion runs on the box of the passing pixels, the rest of
+    # the clean-up on the box of what the erosion keeps, each grown by the clean-up's reach
+    # (the second box lies inside the first).
+    margin = config.margin_px
+    outer = _bounding_box(above, margin)
+    if outer is None:
         return Foreground.empty(normalised.shape)
-    mask = finish_clean_up(eroded[box], region[box] > threshold, config)
+    eroded = erode_for_opening(above[outer], config)
+    inner = _bounding_box(eroded, margin)
+    if inner is None:
+        return Foreground.empty(normalised.shape)
+    box = _shifted(inner, outer)
+    mask = finish_clean_up(eroded[inner], region[box] > threshold, config)
     # Everything downstream works on the box of the cleaned mask.
     tight = _bounding_box(mask, 0)
     if tight is None:
         return Foreground.empty(normalised.shape)
-    rows = slice(box[0].start + tight[0].start, box[0].start + tight[0].stop)
-    columns = slice(box[1].start + tight[1].start, box[1].start + tight[1].stop)
+    rows, columns = _shifted(tight, box)
     return Foreground(mask[tight], image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
 
 
 def _bounding_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
-    """(rows, columns) of the box of the mask's pixels grown by ``margin`` (within the mask), or None if it has none."""
+    """(rows, columns) of the box of the mask's pixels grown by ``margin`` (clipped to the mask), or None if it has none."""
     left, top, width, height = cv2.boundingRect(mask)
     if not (width and height):
         return None
-    return slice(max(0, top - margin), top + height + margin), slice(max(0, left - margin), left + width + margin)
+    rows, columns = mask.shape
+    return slice(max(0, top - margin), min(rows, top + height + margin)), slice(max(0, left - margin), min(columns, left + width + margin))
+
+
+def _shifted(box: tuple[slice, slice], within: tuple[slice, slice]) -> tuple[slice, slice]:
+    """``box``, given in the crop ``within``, in the coordinates ``within`` is given in."""
+    return tuple(slice(outer.start + inner.start, outer.start + inner.stop) for inner, outer in zip(box, within))
 
 
 @lru_cache(maxsize=8)
