@@ -50,19 +50,23 @@ class ObjectBox:
     rho: float  # mean smoothed rho
     bounds: tuple[int, int, int, int]  # axis-aligned x0, y0, x1, y1 (end exclusive)
     pixels: np.ndarray = field(repr=False, compare=False)  # (N, 2) float32 x, y of the cluster's pixels
+    # (H, 2) float32 vertices of the pixels' convex hull: the rotated rect, the bounds and the
+    # size (depth.py) are the hull's, which is a tenth of the pixels.
+    hull: np.ndarray = field(repr=False, compare=False)
 
     def transformed(self, homography: np.ndarray) -> "ObjectBox":
         """This box in another image of the same rays (3x3 homography of pixels, e.g. an anchor
-        frame's image into the current camera's): pixels, centre and flow mapped, the rotated
-        rect and the bounds taken again."""
+        frame's image into the current camera's): pixels, hull, centre and flow mapped, the
+        rotated rect and the bounds taken again (a homography keeps convex hulls)."""
         pixels = cv2.perspectiveTransform(self.pixels.reshape(-1, 1, 2), homography).reshape(-1, 2)
+        hull = cv2.perspectiveTransform(self.hull.reshape(-1, 1, 2), homography).reshape(-1, 2)
         start = np.array([self.center, (self.center[0] + self.flow[0], self.center[1] + self.flow[1])], dtype=np.float64)
         center, moved = cv2.perspectiveTransform(start.reshape(-1, 1, 2), homography).reshape(-1, 2)
-        (_, _), (w, h), angle = cv2.minAreaRect(pixels)
-        low, high = pixels.min(axis=0), pixels.max(axis=0)
+        (_, _), (w, h), angle = cv2.minAreaRect(hull)
+        low, high = hull.min(axis=0), hull.max(axis=0)
         return replace(
             self, center=(float(center[0]), float(center[1])), size=(float(w) + 1.0, float(h) + 1.0), angle_deg=float(angle),
-            flow=(float(moved[0] - center[0]), float(moved[1] - center[1])), pixels=pixels,
+            flow=(float(moved[0] - center[0]), float(moved[1] - center[1])), pixels=pixels, hull=hull,
             bounds=(int(np.floor(low[0])), int(np.floor(low[1])), int(np.floor(high[0])) + 1, int(np.floor(high[1])) + 1),
         )
 
@@ -148,7 +152,8 @@ def cluster_components(components: Components, config: ClusteringConfig) -> np.n
 def _box(components: Components, members: np.ndarray) -> ObjectBox:
     """Rotated rect and mean motion of the components flagged in ``members``."""
     points = components.pixel_xy[members[components.pixel_component]]
-    (cu, cv), (w, h), angle = cv2.minAreaRect(points)
+    hull = cv2.convexHull(points).reshape(-1, 2)
+    (cu, cv), (w, h), angle = cv2.minAreaRect(hull)  # the points' rect: it is found on their hull
     weights = components.sizes[members]
     total = weights.sum()  # the means weighted by size as np.average takes them, without its overhead
     flow = (components.flows[members] * weights[:, None]).sum(axis=0) / total
@@ -163,6 +168,7 @@ def _box(components: Components, members: np.ndarray) -> ObjectBox:
         rho=float((components.rhos[members] * weights).sum() / total),
         bounds=(int(low[0]), int(low[1]), int(high[0]), int(high[1])),
         pixels=points,
+        hull=hull,
     )
 
 

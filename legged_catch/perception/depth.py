@@ -105,8 +105,7 @@ def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float, 
     step = (fu / speed, fv / speed) if moving else (0.0, 0.0)  # one pixel along the motion
     ends = np.array([box.center, (box.center[0] + step[0], box.center[1] + step[1])])
     # The change of view is a homography, which keeps convex hulls: their vertices hold the extremes.
-    hull = cv2.convexHull(box.pixels).reshape(-1, 2)
-    view, rotation = centred_view(np.vstack([hull, ends]), box.center, camera)
+    view, rotation = centred_view(np.vstack([box.hull, ends]), box.center, camera)
     points = view[:-2]
     if not moving:
         _, sides, _ = cv2.minAreaRect(points.astype(np.float32))
