@@ -14,8 +14,6 @@ from dataclasses import dataclass, field, replace
 import cv2
 import numpy as np
 import sklearn
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 from sklearn.cluster import DBSCAN
 
 from legged_catch.perception.segmentation import Foreground
@@ -143,10 +141,31 @@ def cluster_components(components: Components, config: ClusteringConfig) -> np.n
     if config.min_samples <= 1:
         # Every component is then a core point, so DBSCAN's clusters are the connected
         # components of the eps-graph (same labels, in the same order), at a tenth of the cost.
-        return connected_components(csr_matrix(cost <= config.eps), directed=False)[1]
+        return graph_components(cost <= config.eps)
     # Inputs are validated already; sklearn's per-call checks would cost more than DBSCAN itself.
     with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
         return DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
+
+
+def graph_components(adjacent: np.ndarray) -> np.ndarray:
+    """Connected-component label of each node of the symmetric (K, K) boolean ``adjacent``,
+    numbered in the order of each component's first node (as DBSCAN and scipy number them).
+    A search over a few dozen nodes: scipy's connected_components spent about 0.1 ms per call
+    on checks and conversions, more than the rest of the clustering."""
+    labels = np.full(adjacent.shape[0], -1)
+    neighbours = [np.flatnonzero(row) for row in adjacent]
+    count = 0
+    for start in range(labels.size):
+        if labels[start] >= 0:
+            continue
+        labels[start], frontier = count, [start]
+        while frontier:
+            for node in neighbours[frontier.pop()]:
+                if labels[node] < 0:
+                    labels[node] = count
+                    frontier.append(node)
+        count += 1
+    return labels
 
 
 def _box(components: Components, members: np.ndarray) -> ObjectBox:

@@ -103,3 +103,20 @@ def test_eps_graph_shortcut_matches_dbscan():
         cost = cluster_cost(rects, components.flows, components.rhos, ClusteringConfig())
         expected = DBSCAN(eps=16.0, min_samples=1, metric="precomputed").fit_predict(cost)
         assert cluster_components(components, ClusteringConfig()).tolist() == expected.tolist()
+
+
+def test_graph_components_number_like_scipy():
+    from scipy.sparse.csgraph import connected_components
+
+    from legged_catch.perception.clustering import graph_components
+
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        k = int(rng.integers(1, 64))
+        adjacent = rng.random((k, k)) < rng.uniform(0.0, 0.2)
+        adjacent |= adjacent.T
+        np.fill_diagonal(adjacent, True)
+        assert graph_components(adjacent).tolist() == connected_components(adjacent, directed=False)[1].tolist()
+    chain = np.eye(5, dtype=bool) | np.eye(5, k=1, dtype=bool) | np.eye(5, k=-1, dtype=bool)
+    chain[[0, 4], [4, 0]] = False
+    assert graph_components(chain[[0, 2, 4, 1, 3]][:, [0, 2, 4, 1, 3]]).tolist() == [0, 0, 0, 0, 0]
