@@ -111,7 +111,7 @@ def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float, 
         _, sides, _ = cv2.minAreaRect(points.astype(np.float32))
         return float(max(sides)) + 1.0, rotation[2]
     motion = view[-1] - view[-2]
-    motion /= np.linalg.norm(motion)
+    motion /= math.sqrt(motion @ motion)
     across = np.array([-motion[1], motion[0]])
     size_px = extent_px(points, across)
     if centre == "box":
@@ -119,7 +119,7 @@ def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float, 
     along, sideways = points @ motion, points @ across
     centre_view = motion * (along.max() + 0.5 - 0.5 * size_px) + across * 0.5 * (sideways.max() + sideways.min())
     ray = rotation.T @ np.array([centre_view[0] / camera.focal_length, centre_view[1] / camera.focal_length, 1.0])
-    return size_px, ray / np.linalg.norm(ray)
+    return size_px, ray / math.sqrt(ray @ ray)
 
 
 def ball_in_camera(box: ObjectBox, camera: CameraModel, diameter_m: float, config: DepthConfig) -> np.ndarray | None:

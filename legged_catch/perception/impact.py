@@ -7,6 +7,7 @@ time and ``t_imp = -(n . p0) / (n . v0)`` is exact (paper Sec. IV-A).
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -29,7 +30,7 @@ def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world
     """
     p0, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
     approach = float(normal @ v0)
-    if abs(approach) < 1e-9 * max(1.0, float(np.linalg.norm(normal) * np.linalg.norm(v0))):
+    if abs(approach) < 1e-9 * max(1.0, math.sqrt(normal @ normal) * math.sqrt(v0 @ v0)):
         return None
     t_imp = -float(normal @ p0) / approach
     return p0 + v0 * t_imp + 0.5 * gravity * t_imp**2, t_imp

@@ -90,7 +90,7 @@ class ThrowTrack:
         """The detections as arrays."""
         if not self._t_us:
             return Detections(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
-        return Detections(np.asarray(self._t_us, dtype=np.int64), np.stack(self._points), np.stack(self._rotations), np.stack(self._camera_positions))
+        return Detections(np.asarray(self._t_us, dtype=np.int64), np.array(self._points), np.array(self._rotations), np.array(self._camera_positions))
 
     def clear(self) -> None:
         self._t_us.clear()

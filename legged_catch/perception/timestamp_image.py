@@ -141,6 +141,7 @@ class TimestampImager:
         self._canvas_height = camera.height + 2 * self.pad_px
         # The anchor's rectified image: the camera's pinhole, padded on every side.
         self.canvas_camera = CameraModel(self._canvas_width, self._canvas_height, camera.fx, camera.fy, camera.cx + self.pad_px, camera.cy + self.pad_px)
+        self._canvas_K_inverse = np.linalg.inv(self.canvas_camera.K)
         n_canvas = self._canvas_width * self._canvas_height
         self._bearings = np.ascontiguousarray(camera.normalised_lookup)  # undistorted normalised x, y per sensor pixel
         # float32 sums are exact for the counts; the times are seconds since the anchor, whose age
@@ -199,7 +200,7 @@ class TimestampImager:
         duration_s = (t_end_us - t_start_us) * 1e-6
         angle_end = np.asarray(angle_end, dtype=float)
         turned = angle_end - self._anchor_angle
-        if reanchor or np.linalg.norm(turned) > self.max_anchor_angle_rad or t_end_us - self._anchor_t_us > self.max_anchor_age_us:
+        if reanchor or math.sqrt(turned @ turned) > self.max_anchor_angle_rad or t_end_us - self._anchor_t_us > self.max_anchor_age_us:
             self._reanchor(t_end_us, angle_end)
             turned = np.zeros(3)
         shape = (self._canvas_height, self._canvas_width)
@@ -210,17 +211,16 @@ class TimestampImager:
         occupied = self._n_occupied
         mean_of_image = float(cv2.sumElems(normalised[crop])[0] / occupied) if occupied else 0.0
         # A ray of the anchor is R(turned) times itself in the end camera.
-        to_camera = self.camera.K @ rotation_matrix(turned).T @ np.linalg.inv(self.canvas_camera.K)
+        to_camera = self.camera.K @ rotation_matrix(turned).T @ self._canvas_K_inverse
         return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us, box)
 
     def _occupied_box(self) -> tuple[int, int, int, int]:
         """(x0, y0, x1, y1), end exclusive, that holds every event of the window (may be loose)."""
         if not self._batches:
             return 0, 0, 0, 0
-        boxes = np.array([batch.box for batch in self._batches])
-        x0, y0 = boxes[:, :2].min(axis=0)
-        x1, y1 = boxes[:, 2:].max(axis=0)
-        return (int(x0), int(y0), int(x1), int(y1)) if x1 > x0 and y1 > y0 else (0, 0, 0, 0)
+        x0s, y0s, x1s, y1s = zip(*(batch.box for batch in self._batches))  # a few batches: plain Python
+        x0, y0, x1, y1 = min(x0s), min(y0s), max(x1s), max(y1s)
+        return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else (0, 0, 0, 0)
 
     def _place_and_add(self, batch: _Batch) -> None:
         """Set the batch's canvas pixels, times and box in the current anchor's frame, and add it.
