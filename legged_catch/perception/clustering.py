@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import cv2
+import numba
 import numpy as np
 import sklearn
 from sklearn.cluster import DBSCAN
@@ -111,26 +112,47 @@ def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarr
     n_labels, labels, stats = foreground.blobs
     if n_labels <= 1:
         return None
-    xs, ys = cv2.findNonZero(foreground.mask).reshape(-1, 2).T  # raster order, as np.nonzero (30x slower here)
     keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
     label_to_component = np.full(n_labels, -1)
     label_to_component[keep] = np.arange(keep.size)
-    component = label_to_component[labels[ys, xs]]
-    if keep.size < n_labels - 1:  # drop the pixels of the blobs not kept
-        kept = component >= 0
-        ys, xs, component = ys[kept], xs[kept], component[kept]
-    sizes = np.bincount(component, minlength=keep.size).astype(float)
-
-    def component_mean(image: np.ndarray) -> np.ndarray:
-        return np.bincount(component, weights=image[ys, xs], minlength=keep.size) / sizes
-
+    flow_u, flow_v, rho = (np.asarray(a, dtype=np.float32) for a in (flow_u, flow_v, foreground.rho))
+    if not flow_u.shape == flow_v.shape == rho.shape == labels.shape:
+        raise ValueError(f"flow and rho must cover the foreground's mask {labels.shape}, got {flow_u.shape}, {flow_v.shape}, {rho.shape}")
     x0, y0 = foreground.origin  # the mask's box in the image
+    sums = np.zeros((keep.size, 4))
+    n_pixels = int(stats[keep, cv2.CC_STAT_AREA].sum())
+    pixel_xy, pixel_component = np.empty((n_pixels, 2), np.float32), np.empty(n_pixels, np.int64)
+    _gather_components(labels, label_to_component, flow_u, flow_v, rho, x0, y0, sums, pixel_xy, pixel_component)
+    sizes = sums[:, 0]
     left_top = stats[keep, :2] + (x0, y0)
     rects = np.hstack([left_top, left_top + stats[keep, 2:4]]).astype(float)
     return Components(
-        rects=rects, flows=np.column_stack([component_mean(flow_u), component_mean(flow_v)]), rhos=component_mean(foreground.rho),
-        sizes=sizes, pixel_xy=np.column_stack([xs + x0, ys + y0]).astype(np.float32), pixel_component=component,
+        rects=rects, flows=sums[:, 1:3] / sizes[:, None], rhos=sums[:, 3] / sizes,
+        sizes=sizes, pixel_xy=pixel_xy, pixel_component=pixel_component,
     )
+
+
+# Compiled (or loaded from numba's cache) at import: in numpy this was about 20 calls (nonzero
+# pixels, label lookups, one bincount per mean), more than the pixels' work.
+@numba.njit("void(i4[:, :], i8[::1], f4[:, :], f4[:, :], f4[:, :], i8, i8, f8[:, ::1], f4[:, ::1], i8[::1])", cache=True, nogil=True)
+def _gather_components(labels: np.ndarray, label_to_component: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, rho: np.ndarray,
+                       x0: int, y0: int, sums: np.ndarray, pixel_xy: np.ndarray, pixel_component: np.ndarray) -> None:
+    """One raster pass over the labels: each kept pixel's image coordinates (offset by x0, y0) and
+    component, and per component its pixel count and the sums of flow u, v and rho (float64,
+    added in raster order as np.bincount adds them)."""
+    written = 0
+    for r in range(labels.shape[0]):
+        for c in range(labels.shape[1]):
+            component = label_to_component[labels[r, c]] if labels[r, c] > 0 else -1
+            if component < 0:
+                continue
+            sums[component, 0] += 1.0
+            sums[component, 1] += flow_u[r, c]
+            sums[component, 2] += flow_v[r, c]
+            sums[component, 3] += rho[r, c]
+            pixel_xy[written, 0], pixel_xy[written, 1] = c + x0, r + y0
+            pixel_component[written] = component
+            written += 1
 
 
 def cluster_components(components: Components, config: ClusteringConfig) -> np.ndarray:

@@ -1,5 +1,6 @@
 """The ball is found with the right box over a static and over a rotating textured background."""
 
+import cv2
 import numpy as np
 import pytest
 
@@ -120,3 +121,27 @@ def test_graph_components_number_like_scipy():
     chain = np.eye(5, dtype=bool) | np.eye(5, k=1, dtype=bool) | np.eye(5, k=-1, dtype=bool)
     chain[[0, 4], [4, 0]] = False
     assert graph_components(chain[[0, 2, 4, 1, 3]][:, [0, 2, 4, 1, 3]]).tolist() == [0, 0, 0, 0, 0]
+
+
+def test_components_are_the_bincount_means_of_the_largest_blobs():
+    rng = np.random.default_rng(3)
+    mask = (rng.random((60, 80)) < 0.08).astype(np.uint8)  # many small blobs
+    flow_u, flow_v, rho = (rng.normal(size=mask.shape).astype(np.float32) for _ in range(3))
+    foreground = Foreground(mask, rho, (7, 11), (100, 120))
+    components = find_components(foreground, flow_u, flow_v, max_components=10)
+    n_labels, labels, stats = foreground.blobs
+    keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:10] + 1
+    ys, xs = np.nonzero(mask)
+    component = np.full(n_labels, -1)
+    component[keep] = np.arange(keep.size)
+    component = component[labels[ys, xs]]
+    kept = component >= 0
+    sizes = np.bincount(component[kept], minlength=keep.size)
+    mean = lambda image: np.bincount(component[kept], weights=image[ys, xs][kept], minlength=keep.size) / sizes
+    np.testing.assert_array_equal(components.sizes, sizes)
+    np.testing.assert_array_equal(components.flows, np.column_stack([mean(flow_u), mean(flow_v)]))
+    np.testing.assert_array_equal(components.rhos, mean(rho))
+    np.testing.assert_array_equal(components.pixel_xy, np.column_stack([xs[kept] + 7, ys[kept] + 11]))
+    np.testing.assert_array_equal(components.pixel_component, component[kept])
+    with pytest.raises(ValueError, match="cover the foreground"):
+        find_components(foreground, flow_u[:-1], flow_v, max_components=10)
