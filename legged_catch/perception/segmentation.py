@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
 import cv2
+import numba
 import numpy as np
 
 from legged_catch.perception.timestamp_image import TimestampImage
@@ -133,16 +134,16 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         taps = gaussian_taps(config.smoothing_px, config.smoothing_sigma_px)
         smoothed = cv2.sepFilter2D(region, cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
-    above = np.greater(smoothed, threshold).view(np.uint8)
     # Isolated pixels that pass the threshold can spread over the view while the opening keeps
     # only the blobs (the ball): its erosion runs on the box of the passing pixels, the rest of
     # the clean-up on the box of what the erosion keeps, each grown by the clean-up's reach
     # (the second box lies inside the first).
     margin = config.margin_px
-    outer = _bounding_box(above, margin)
-    if outer is None:
+    left, top, right, bottom = box_above(np.ascontiguousarray(smoothed), threshold)
+    if right <= left:
         return Foreground.empty(normalised.shape)
-    eroded = erode_for_opening(above[outer], config)
+    outer = slice(max(0, top - margin), bottom + margin), slice(max(0, left - margin), right + margin)
+    eroded = erode_for_opening(np.greater(smoothed[outer], threshold).view(np.uint8), config)
     inner = _bounding_box(eroded, margin)
     if inner is None:
         return Foreground.empty(normalised.shape)
@@ -154,6 +155,30 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         return Foreground.empty(normalised.shape)
     rows, columns = _shifted(tight, box)
     return Foreground(mask[tight], image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
+
+
+# Compiled (or loaded from numba's cache) at import: np.greater and cv2.boundingRect over the
+# whole region were two passes (0.18 ms at 2 Mev/s); this is one, most rows left at their count.
+@numba.njit("UniTuple(i8, 4)(f4[:, ::1], f4)", cache=True, nogil=True)
+def box_above(image: np.ndarray, threshold: float) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1), end exclusive, of the pixels above ``threshold``; x1 <= x0 if none."""
+    rows, columns = image.shape
+    x0, y0, x1, y1 = columns, rows, 0, 0
+    for r in range(rows):
+        row = image[r]
+        passing = 0
+        for c in range(columns):  # a count, which vectorises, before any search
+            passing += row[c] > threshold
+        if passing == 0:
+            continue
+        y0, y1 = min(y0, r), r + 1
+        first, last = 0, columns - 1
+        while not row[first] > threshold:
+            first += 1
+        while not row[last] > threshold:
+            last -= 1
+        x0, x1 = min(x0, first), max(x1, last + 1)
+    return x0, y0, x1, y1
 
 
 def _bounding_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:

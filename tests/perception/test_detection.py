@@ -145,3 +145,14 @@ def test_components_are_the_bincount_means_of_the_largest_blobs():
     np.testing.assert_array_equal(components.pixel_component, component[kept])
     with pytest.raises(ValueError, match="cover the foreground"):
         find_components(foreground, flow_u[:-1], flow_v, max_components=10)
+
+
+def test_box_above_is_the_bounding_rect_of_the_passing_pixels():
+    from legged_catch.perception.segmentation import box_above
+
+    rng = np.random.default_rng(4)
+    for density in (0.0, 1e-4, 0.01, 0.5):
+        image = np.where(rng.random((90, 130)) < density, 0.9, rng.random((90, 130)) * 0.5).astype(np.float32)
+        x, y, w, h = cv2.boundingRect((image > np.float32(0.8)).astype(np.uint8))
+        x0, y0, x1, y1 = box_above(image, np.float32(0.8))
+        assert (x0, y0, x1, y1) == (x, y, x + w, y + h) if w else x1 <= x0
