@@ -60,20 +60,60 @@ def lucas_kanade(previous: np.ndarray, current: np.ndarray, config: FlowConfig) 
     """Per-pixel flow (u, v) in pixels per frame from ``previous`` to ``current`` (same-size float images)."""
     if previous.shape != current.shape:
         raise ValueError(f"flow images differ in shape: {previous.shape} vs {current.shape}")
-    i0 = _box(previous.astype(np.float32, copy=False), config.prefilter_px)
-    i1 = _box(current.astype(np.float32, copy=False), config.prefilter_px)
+    height, width = current.shape
+    return _lucas_kanade_on(previous.astype(np.float32, copy=False), current.astype(np.float32, copy=False), (0, 0, width, height), config)
+
+
+def _lucas_kanade_on(previous: np.ndarray, current: np.ndarray, box: tuple[int, int, int, int], config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The flow of the whole float32 images on ``box`` (x0, y0, x1, y1, end exclusive).
+
+    Each stage runs on the part of the images that the stages after it read: the box grown by
+    their reach, within the images (their edges are replicated as for the whole images). Sobel
+    and the per-pixel steps read only a pixel's neighbours, and a box filter sums float32 values
+    in double precision, exactly here, so a filtered pixel does not depend on where the
+    filtered crop starts (checked: the whole images' flow, bit for bit). On the ball's boxes
+    this filters 1.6x fewer pixels than one crop for all stages."""
+    height, width = current.shape
+    x0, y0, x1, y1 = box
+
+    def grown(reach: int, within: tuple[int, int] = (0, 0)) -> tuple[slice, slice]:
+        """The box grown by ``reach`` within the images, relative to the corner ``within``."""
+        top, left = within
+        return (slice(max(0, y0 - reach) - top, min(height, y1 + reach) - top), slice(max(0, x0 - reach) - left, min(width, x1 + reach) - left))
+
+    def corner(area: tuple[slice, slice], within: tuple[int, int] = (0, 0)) -> tuple[int, int]:
+        return area[0].start + within[0], area[1].start + within[1]
+
+    # Reach of each stage after the one it follows: u, v on the box + post, the products on that
+    # + window, the mean image on that + Sobel's 1, the inputs on that + prefilter.
+    reach_post = config.postfilter_px // 2
+    reach_products = reach_post + config.window_px // 2
+    reach_mean = reach_products + 1
+    reach_input = reach_mean + config.prefilter_px // 2
+    inputs = grown(reach_input)
+    i0, i1 = _box(previous[inputs], config.prefilter_px), _box(current[inputs], config.prefilter_px)
+    at_inputs = corner(inputs)
+    mean_area = grown(reach_mean, at_inputs)
+    i0, i1 = np.ascontiguousarray(i0[mean_area]), np.ascontiguousarray(i1[mean_area])
     mean_image, it = np.empty_like(i0), np.empty_like(i0)
     _mean_and_difference(i0, i1, mean_image, it)
     ix = cv2.Sobel(mean_image, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
     iy = cv2.Sobel(mean_image, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
-    products = np.empty((5,) + i0.shape, dtype=np.float32)
+    at_mean = corner(mean_area, at_inputs)
+    product_area = grown(reach_products, at_mean)
+    ix, iy, it = (np.ascontiguousarray(image[product_area]) for image in (ix, iy, it))
+    products = np.empty((5,) + ix.shape, dtype=np.float32)
     _gradient_products(ix, iy, it, products)
     sums = np.empty_like(products)
     for k in range(5):  # sxx, syy, sxy, sxt, syt
         cv2.boxFilter(products[k], cv2.CV_32F, (config.window_px, config.window_px), dst=sums[k], borderType=cv2.BORDER_REPLICATE)
-    u, v = np.empty_like(i0), np.empty_like(i0)
+    at_products = corner(product_area, at_mean)
+    solve_area = grown(reach_post, at_products)
+    sums = np.ascontiguousarray(sums[(slice(None),) + solve_area])
+    u, v = np.empty(sums.shape[1:], np.float32), np.empty(sums.shape[1:], np.float32)
     _solve_structure_tensor(sums, config.min_determinant, u, v)
-    return _box(u, config.postfilter_px), _box(v, config.postfilter_px)
+    out = grown(0, corner(solve_area, at_products))
+    return _box(u, config.postfilter_px)[out], _box(v, config.postfilter_px)[out]
 
 
 # The per-pixel arithmetic between OpenCV's filters, compiled (about 25 numpy passes with
@@ -111,17 +151,6 @@ def _solve_structure_tensor(sums: np.ndarray, min_determinant: float, u: np.ndar
                 u[r, c] = v[r, c] = zero
 
 
-def _flow_inside(previous: np.ndarray, current: np.ndarray, x0: int, y0: int, x1: int, y1: int, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Flow on the image box [x0, x1) x [y0, y1), from a crop that holds every pixel the filters
-    reach from it (the flow there is the whole image's)."""
-    m = config.margin_px
-    height, width = current.shape
-    cx0, cy0, cx1, cy1 = max(0, x0 - m), max(0, y0 - m), min(width, x1 + m), min(height, y1 + m)
-    u, v = lucas_kanade(previous[cy0:cy1, cx0:cx1], current[cy0:cy1, cx0:cx1], config)
-    inner = (slice(y0 - cy0, y1 - cy0), slice(x0 - cx0, x1 - cx0))
-    return u[inner], v[inner]
-
-
 def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreground, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
     """Flow (u, v) at the moving pixels inside the mean +- k std box of them (zero elsewhere in
     the box and outside it), from the whole images ``previous`` and ``current``; arrays shaped
@@ -144,6 +173,6 @@ def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreg
         rects = [box]
     left, top = foreground.origin
     for x0, y0, x1, y1 in rects:
-        u, v = _flow_inside(previous, current, x0 + left, y0 + top, x1 + left, y1 + top, config)
+        u, v = _lucas_kanade_on(previous, current, (x0 + left, y0 + top, x1 + left, y1 + top), config)
         flow_u[y0:y1, x0:x1], flow_v[y0:y1, x0:x1] = u, v
     return flow_u, flow_v

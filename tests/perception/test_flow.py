@@ -49,6 +49,20 @@ def test_lucas_kanade_is_the_numpy_formulation_bit_for_bit():
         np.testing.assert_array_equal(got, want)
 
 
+def test_flow_on_a_box_is_the_whole_images_flow_bit_for_bit():
+    from legged_catch.perception.flow import _lucas_kanade_on
+
+    rng = np.random.default_rng(6)
+    shape = (150, 200)
+    previous = (_blob(shape, (90.0, 70.0), 9.0) + 0.05 * rng.random(shape)).astype(np.float32)
+    current = (_blob(shape, (91.3, 69.4), 9.0) + 0.05 * rng.random(shape)).astype(np.float32)
+    u, v = lucas_kanade(previous, current, FlowConfig())
+    for x0, y0, x1, y1 in [(80, 60, 110, 85), (0, 0, 25, 30), (170, 120, 200, 150), (5, 100, 60, 150)]:  # inside, at the edges
+        got_u, got_v = _lucas_kanade_on(previous, current, (x0, y0, x1, y1), FlowConfig())
+        np.testing.assert_array_equal(got_u, u[y0:y1, x0:x1])
+        np.testing.assert_array_equal(got_v, v[y0:y1, x0:x1])
+
+
 def test_foreground_flow_is_zero_outside_the_box():
     shape = (240, 320)
     previous, current = _blob(shape, (100.0, 100.0)), _blob(shape, (101.0, 100.0))
