@@ -121,7 +121,7 @@ def fit_ballistic(
     _check_inputs(tau, points, rotations, positions, start)
     if not (np.isfinite(focal_px) and focal_px > 0):
         raise ValueError(f"focal_px must be a positive number of pixels, got {focal_px}")
-    if np.unique(tau).size < 3:
+    if len(set(tau.tolist())) < 3:  # distinct times (np.unique costs more on a few dozen)
         return None
     observed = np.einsum("nji,nj->ni", rotations, points - positions)  # R^T (p - c): camera frame
     if not (observed[:, 2] > 0).all():

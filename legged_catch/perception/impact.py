@@ -23,16 +23,23 @@ def _in_base(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world) ->
     return R_wb.T @ (trajectory.p0 - t_wb), R_wb.T @ trajectory.v0, gravity, normal
 
 
+def _crossing_time(p0: np.ndarray, v0: np.ndarray, normal: np.ndarray) -> float | None:
+    """Seconds after t0 at which the base-frame parabola meets the plane; None if it runs parallel."""
+    approach = float(normal @ v0)
+    if abs(approach) < 1e-9 * max(1.0, math.sqrt(normal @ normal) * math.sqrt(v0 @ v0)):
+        return None
+    return -float(normal @ p0) / approach
+
+
 def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2) -> tuple[np.ndarray, float] | None:
     """Impact point in the base frame and the impact time in seconds after ``trajectory.t0_us``.
 
     None when the ball moves parallel to the plane (no crossing).
     """
     p0, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
-    approach = float(normal @ v0)
-    if abs(approach) < 1e-9 * max(1.0, math.sqrt(normal @ normal) * math.sqrt(v0 @ v0)):
+    t_imp = _crossing_time(p0, v0, normal)
+    if t_imp is None:
         return None
-    t_imp = -float(normal @ p0) / approach
     return p0 + v0 * t_imp + 0.5 * gravity * t_imp**2, t_imp
 
 
@@ -43,11 +50,10 @@ def impact_sigma_m(trajectory: Trajectory, covariance: np.ndarray, T_world_base:
     Linearised with the closed form's Jacobian: with ``t = -(n.p) / (n.v)`` and the impact
     ``x = p + v t + g t^2 / 2``, ``dx = dp + t dv + (v + g t) dt`` and
     ``dt = -(n.dp + t n.dv) / (n.v)`` (base frame; the world's ``dp0, dv0`` turn by R_wb^T)."""
-    hit = impact_point(trajectory, T_world_base, gravity_world)
-    if hit is None:
+    p0, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
+    t_imp = _crossing_time(p0, v0, normal)
+    if t_imp is None:
         return None
-    _, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
-    t_imp = hit[1]
     dt_dp = -normal / float(normal @ v0)
     velocity = v0 + gravity * t_imp
     d_position = np.eye(3) + np.outer(velocity, dt_dp)
