@@ -113,7 +113,7 @@ def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarr
     if n_labels <= 1:
         return None
     keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
-    label_to_component = np.full(n_labels, -1)
+    label_to_component = np.full(n_labels, -1, dtype=np.int64)
     label_to_component[keep] = np.arange(keep.size)
     flow_u, flow_v, rho = (np.asarray(a, dtype=np.float32) for a in (flow_u, flow_v, foreground.rho))
     if not flow_u.shape == flow_v.shape == rho.shape == labels.shape:

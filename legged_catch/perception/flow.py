@@ -172,6 +172,7 @@ def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreg
     if sum((x1 - x0 + margin) * (y1 - y0 + margin) for x0, y0, x1, y1 in rects) >= (bx1 - bx0 + margin) * (by1 - by0 + margin):
         rects = [box]
     left, top = foreground.origin
+    previous, current = previous.astype(np.float32, copy=False), current.astype(np.float32, copy=False)
     for x0, y0, x1, y1 in rects:
         u, v = _lucas_kanade_on(previous, current, (x0 + left, y0 + top, x1 + left, y1 + top), config)
         flow_u[y0:y1, x0:x1], flow_v[y0:y1, x0:x1] = u, v

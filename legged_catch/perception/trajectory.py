@@ -142,7 +142,7 @@ def fit_trajectory(
     no_inliers = np.zeros(n, dtype=bool)
     if n < 2 or not (t_us != t_us[0]).any():  # a parabola needs two distinct times
         return None, no_inliers
-    gravity = np.asarray(gravity, dtype=float)
+    gravity = np.ascontiguousarray(gravity, dtype=float)
     t0_us = int(t_us[0])
     tau = (t_us - t0_us) * 1e-6
     rotations, inverse_variances = np.ascontiguousarray(rotations_wc, dtype=float), config.inverse_variances
