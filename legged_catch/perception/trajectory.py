@@ -44,7 +44,7 @@ class RansacConfig:
     sigma_z2: float = 2.0
     confidence: float = 0.99
     max_iterations: int = 100
-    batch_size: int = 16  # hypotheses scored together (vectorised) between adaptive-count updates
+    batch_size: int = 16  # hypotheses scored together (one compiled call) between adaptive-count updates
     seed: int = 0
     # "euclidean": the paper's refit; "lambda": weight the refit with the inlier metric too, so
     # that the noisy monocular depth counts less than the bearing (and gravity's curvature).
