@@ -12,10 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import cv2
+import numba
 import numpy as np
 import sklearn
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 from sklearn.cluster import DBSCAN
 
 from legged_catch.perception.segmentation import Foreground
@@ -50,19 +49,23 @@ class ObjectBox:
     rho: float  # mean smoothed rho
     bounds: tuple[int, int, int, int]  # axis-aligned x0, y0, x1, y1 (end exclusive)
     pixels: np.ndarray = field(repr=False, compare=False)  # (N, 2) float32 x, y of the cluster's pixels
+    # (H, 2) float32 vertices of the pixels' convex hull: the rotated rect, the bounds and the
+    # size (depth.py) are the hull's, which is a tenth of the pixels.
+    hull: np.ndarray = field(repr=False, compare=False)
 
     def transformed(self, homography: np.ndarray) -> "ObjectBox":
         """This box in another image of the same rays (3x3 homography of pixels, e.g. an anchor
-        frame's image into the current camera's): pixels, centre and flow mapped, the rotated
-        rect and the bounds taken again."""
+        frame's image into the current camera's): pixels, hull, centre and flow mapped, the
+        rotated rect and the bounds taken again (a homography keeps convex hulls)."""
         pixels = cv2.perspectiveTransform(self.pixels.reshape(-1, 1, 2), homography).reshape(-1, 2)
+        hull = cv2.perspectiveTransform(self.hull.reshape(-1, 1, 2), homography).reshape(-1, 2)
         start = np.array([self.center, (self.center[0] + self.flow[0], self.center[1] + self.flow[1])], dtype=np.float64)
         center, moved = cv2.perspectiveTransform(start.reshape(-1, 1, 2), homography).reshape(-1, 2)
-        (_, _), (w, h), angle = cv2.minAreaRect(pixels)
-        low, high = pixels.min(axis=0), pixels.max(axis=0)
+        (_, _), (w, h), angle = cv2.minAreaRect(hull)
+        low, high = hull.min(axis=0), hull.max(axis=0)
         return replace(
             self, center=(float(center[0]), float(center[1])), size=(float(w) + 1.0, float(h) + 1.0), angle_deg=float(angle),
-            flow=(float(moved[0] - center[0]), float(moved[1] - center[1])), pixels=pixels,
+            flow=(float(moved[0] - center[0]), float(moved[1] - center[1])), pixels=pixels, hull=hull,
             bounds=(int(np.floor(low[0])), int(np.floor(low[1])), int(np.floor(high[0])) + 1, int(np.floor(high[1])) + 1),
         )
 
@@ -98,7 +101,7 @@ class Components:
     flows: np.ndarray  # (K, 2) mean flow
     rhos: np.ndarray  # (K,) mean rho
     sizes: np.ndarray  # (K,) pixel counts
-    pixel_xy: np.ndarray  # (P, 2) image coordinates of the kept pixels
+    pixel_xy: np.ndarray  # (P, 2) float32 image coordinates of the kept pixels
     pixel_component: np.ndarray  # (P,) index into the K components
 
 
@@ -109,27 +112,47 @@ def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarr
     n_labels, labels, stats = foreground.blobs
     if n_labels <= 1:
         return None
-    xs, ys = cv2.findNonZero(foreground.mask).reshape(-1, 2).T  # raster order, as np.nonzero (30x slower here)
     keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
-    label_to_component = np.full(n_labels, -1)
+    label_to_component = np.full(n_labels, -1, dtype=np.int64)
     label_to_component[keep] = np.arange(keep.size)
-    component = label_to_component[labels[ys, xs]]
-    kept = component >= 0
-    ys, xs, component = ys[kept], xs[kept], component[kept]
-    sizes = np.bincount(component, minlength=keep.size).astype(float)
-
-    def component_mean(image: np.ndarray) -> np.ndarray:
-        return np.bincount(component, weights=image[ys, xs], minlength=keep.size) / sizes
-
+    flow_u, flow_v, rho = (np.asarray(a, dtype=np.float32) for a in (flow_u, flow_v, foreground.rho))
+    if not flow_u.shape == flow_v.shape == rho.shape == labels.shape:
+        raise ValueError(f"flow and rho must cover the foreground's mask {labels.shape}, got {flow_u.shape}, {flow_v.shape}, {rho.shape}")
     x0, y0 = foreground.origin  # the mask's box in the image
-    rects = np.column_stack([
-        stats[keep, cv2.CC_STAT_LEFT] + x0, stats[keep, cv2.CC_STAT_TOP] + y0,
-        stats[keep, cv2.CC_STAT_LEFT] + x0 + stats[keep, cv2.CC_STAT_WIDTH], stats[keep, cv2.CC_STAT_TOP] + y0 + stats[keep, cv2.CC_STAT_HEIGHT],
-    ]).astype(float)
+    sums = np.zeros((keep.size, 4))
+    n_pixels = int(stats[keep, cv2.CC_STAT_AREA].sum())
+    pixel_xy, pixel_component = np.empty((n_pixels, 2), np.float32), np.empty(n_pixels, np.int64)
+    _gather_components(labels, label_to_component, flow_u, flow_v, rho, x0, y0, sums, pixel_xy, pixel_component)
+    sizes = sums[:, 0]
+    left_top = stats[keep, :2] + (x0, y0)
+    rects = np.hstack([left_top, left_top + stats[keep, 2:4]]).astype(float)
     return Components(
-        rects=rects, flows=np.column_stack([component_mean(flow_u), component_mean(flow_v)]), rhos=component_mean(foreground.rho),
-        sizes=sizes, pixel_xy=np.column_stack([xs + x0, ys + y0]), pixel_component=component,
+        rects=rects, flows=sums[:, 1:3] / sizes[:, None], rhos=sums[:, 3] / sizes,
+        sizes=sizes, pixel_xy=pixel_xy, pixel_component=pixel_component,
     )
+
+
+# Compiled (or loaded from numba's cache) at import: in numpy this was about 20 calls (nonzero
+# pixels, label lookups, one bincount per mean), more than the pixels' work.
+@numba.njit("void(i4[:, :], i8[::1], f4[:, :], f4[:, :], f4[:, :], i8, i8, f8[:, ::1], f4[:, ::1], i8[::1])", cache=True, nogil=True)
+def _gather_components(labels: np.ndarray, label_to_component: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, rho: np.ndarray,
+                       x0: int, y0: int, sums: np.ndarray, pixel_xy: np.ndarray, pixel_component: np.ndarray) -> None:
+    """One raster pass over the labels: each kept pixel's image coordinates (offset by x0, y0) and
+    component, and per component its pixel count and the sums of flow u, v and rho (float64,
+    added in raster order as np.bincount adds them)."""
+    written = 0
+    for r in range(labels.shape[0]):
+        for c in range(labels.shape[1]):
+            component = label_to_component[labels[r, c]] if labels[r, c] > 0 else -1
+            if component < 0:
+                continue
+            sums[component, 0] += 1.0
+            sums[component, 1] += flow_u[r, c]
+            sums[component, 2] += flow_v[r, c]
+            sums[component, 3] += rho[r, c]
+            pixel_xy[written, 0], pixel_xy[written, 1] = c + x0, r + y0
+            pixel_component[written] = component
+            written += 1
 
 
 def cluster_components(components: Components, config: ClusteringConfig) -> np.ndarray:
@@ -140,27 +163,53 @@ def cluster_components(components: Components, config: ClusteringConfig) -> np.n
     if config.min_samples <= 1:
         # Every component is then a core point, so DBSCAN's clusters are the connected
         # components of the eps-graph (same labels, in the same order), at a tenth of the cost.
-        return connected_components(csr_matrix(cost <= config.eps), directed=False)[1]
+        return graph_components(cost <= config.eps)
     # Inputs are validated already; sklearn's per-call checks would cost more than DBSCAN itself.
     with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
         return DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
 
 
+def graph_components(adjacent: np.ndarray) -> np.ndarray:
+    """Connected-component label of each node of the symmetric (K, K) boolean ``adjacent``,
+    numbered in the order of each component's first node (as DBSCAN and scipy number them).
+    A search over a few dozen nodes: scipy's connected_components spent about 0.1 ms per call
+    on checks and conversions, more than the rest of the clustering."""
+    labels = np.full(adjacent.shape[0], -1)
+    neighbours = [np.flatnonzero(row) for row in adjacent]
+    count = 0
+    for start in range(labels.size):
+        if labels[start] >= 0:
+            continue
+        labels[start], frontier = count, [start]
+        while frontier:
+            for node in neighbours[frontier.pop()]:
+                if labels[node] < 0:
+                    labels[node] = count
+                    frontier.append(node)
+        count += 1
+    return labels
+
+
 def _box(components: Components, members: np.ndarray) -> ObjectBox:
     """Rotated rect and mean motion of the components flagged in ``members``."""
-    points = components.pixel_xy[members[components.pixel_component]].astype(np.float32)
-    (cu, cv), (w, h), angle = cv2.minAreaRect(points)
+    points = components.pixel_xy[members[components.pixel_component]]
+    hull = cv2.convexHull(points).reshape(-1, 2)
+    (cu, cv), (w, h), angle = cv2.minAreaRect(hull)  # the points' rect: it is found on their hull
     weights = components.sizes[members]
+    total = weights.sum()  # the means weighted by size as np.average takes them, without its overhead
+    flow = (components.flows[members] * weights[:, None]).sum(axis=0) / total
     rects = components.rects[members]
+    low, high = rects[:, :2].min(axis=0), rects[:, 2:].max(axis=0)
     return ObjectBox(
         center=(float(cu), float(cv)),
         size=(float(w) + 1.0, float(h) + 1.0),  # pixel centres -> pixel extents
         angle_deg=float(angle),
         pixel_count=int(points.shape[0]),
-        flow=tuple(float(f) for f in np.average(components.flows[members], axis=0, weights=weights)),
-        rho=float(np.average(components.rhos[members], weights=weights)),
-        bounds=(int(rects[:, 0].min()), int(rects[:, 1].min()), int(rects[:, 2].max()), int(rects[:, 3].max())),
+        flow=(float(flow[0]), float(flow[1])),
+        rho=float((components.rhos[members] * weights).sum() / total),
+        bounds=(int(low[0]), int(low[1]), int(high[0]), int(high[1])),
         pixels=points,
+        hull=hull,
     )
 
 

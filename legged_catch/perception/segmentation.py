@@ -13,9 +13,10 @@ a sliver of the ball's newest pixels passes, which the smoothing and the opening
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import cv2
+import numba
 import numpy as np
 
 from legged_catch.perception.timestamp_image import TimestampImage
@@ -109,8 +110,8 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
     Smoothing and thresholding run on T / dT itself: rho is T / dT minus a constant, so the
     Gaussian of rho is the rho of the Gaussian, and ``rho > theta`` is a threshold on T / dT.
     The smoothing and the threshold run on the image's occupied box (:attr:`TimestampImage.box`),
-    the clean-up on the box of the thresholded pixels (plus the reach of its kernels), which is
-    all each can change.
+    the clean-up on the box of the thresholded pixels and then of what its erosion keeps (plus
+    the reach of its kernels), which is all each can change.
     """
     normalised = image.normalised_t
     height, width = normalised.shape
@@ -130,27 +131,94 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
     if config.smoothing_px > 1:
         # The region's edges are the image's (replicated, as for the whole image) or lie beyond
         # the Gaussian's reach from any occupied pixel (zeros, which replicate as zeros).
-        size = (config.smoothing_px, config.smoothing_px)
-        smoothed = cv2.GaussianBlur(region, size, config.smoothing_sigma_px, borderType=cv2.BORDER_REPLICATE)
+        taps = gaussian_taps(config.smoothing_px, config.smoothing_sigma_px)
+        smoothed = cv2.sepFilter2D(region, cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
-    above = np.greater(smoothed, threshold).view(np.uint8)
-    left, top, box_width, box_height = cv2.boundingRect(above)
-    if not (box_width and box_height):
-        return Foreground.empty(normalised.shape)
+    # Isolated pixels that pass the threshold can spread over the view while the opening keeps
+    # only the blobs (the ball): its erosion runs on the box of the passing pixels, the rest of
+    # the clean-up on the box of what the erosion keeps, each grown by the clean-up's reach
+    # (the second box lies inside the first).
     margin = config.margin_px
-    rows = slice(max(0, top - margin), top + box_height + margin)
-    columns = slice(max(0, left - margin), left + box_width + margin)
-    mask = clean_mask(above[rows, columns], region[rows, columns] > threshold, config)
-    return Foreground(mask, image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
+    left, top, right, bottom = box_above(np.ascontiguousarray(smoothed), threshold)
+    if right <= left:
+        return Foreground.empty(normalised.shape)
+    outer = slice(max(0, top - margin), bottom + margin), slice(max(0, left - margin), right + margin)
+    eroded = erode_for_opening(np.greater(smoothed[outer], threshold).view(np.uint8), config)
+    inner = _bounding_box(eroded, margin)
+    if inner is None:
+        return Foreground.empty(normalised.shape)
+    box = _shifted(inner, outer)
+    mask = finish_clean_up(eroded[inner], region[box] > threshold, config)
+    # Everything downstream works on the box of the cleaned mask.
+    tight = _bounding_box(mask, 0)
+    if tight is None:
+        return Foreground.empty(normalised.shape)
+    rows, columns = _shifted(tight, box)
+    return Foreground(mask[tight], image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
 
 
-def clean_mask(mask: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:
-    """Open, give back the rim (pixels whose own T passes, ``above_threshold``), close."""
-    if config.open_px > 1:
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((config.open_px, config.open_px), np.uint8))
+# Compiled (or loaded from numba's cache) at import: np.greater and cv2.boundingRect over the
+# whole region were two passes (0.18 ms at 2 Mev/s); this is one, most rows left at their count.
+@numba.njit("UniTuple(i8, 4)(f4[:, ::1], f4)", cache=True, nogil=True)
+def box_above(image: np.ndarray, threshold: float) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1), end exclusive, of the pixels above ``threshold``; x1 <= x0 if none."""
+    rows, columns = image.shape
+    x0, y0, x1, y1 = columns, rows, 0, 0
+    for r in range(rows):
+        row = image[r]
+        passing = 0
+        for c in range(columns):  # a count, which vectorises, before any search
+            passing += row[c] > threshold
+        if passing == 0:
+            continue
+        y0, y1 = min(y0, r), r + 1
+        first, last = 0, columns - 1
+        while not row[first] > threshold:
+            first += 1
+        while not row[last] > threshold:
+            last -= 1
+        x0, x1 = min(x0, first), max(x1, last + 1)
+    return x0, y0, x1, y1
+
+
+def _bounding_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
+    """(rows, columns) of the box of the mask's pixels grown by ``margin`` (clipped to the mask), or None if it has none."""
+    left, top, width, height = cv2.boundingRect(mask)
+    if not (width and height):
+        return None
+    rows, columns = mask.shape
+    return slice(max(0, top - margin), min(rows, top + height + margin)), slice(max(0, left - margin), min(columns, left + width + margin))
+
+
+def _shifted(box: tuple[slice, slice], within: tuple[slice, slice]) -> tuple[slice, slice]:
+    """``box``, given in the crop ``within``, in the coordinates ``within`` is given in."""
+    return tuple(slice(outer.start + inner.start, outer.start + inner.stop) for inner, outer in zip(box, within))
+
+
+@lru_cache(maxsize=8)
+def gaussian_taps(size: int, sigma: float) -> np.ndarray:
+    """The 1-D Gaussian of ``cv2.GaussianBlur`` on float32 images (float32 taps): applied with
+    ``cv2.sepFilter2D`` it gives GaussianBlur's result, 1.3x faster on the whole canvas."""
+    return cv2.getGaussianKernel(size, sigma, cv2.CV_32F)
+
+
+def erode_for_opening(mask: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """The first half of the opening (:func:`finish_clean_up` does the rest)."""
+    return cv2.erode(mask, _square(config.open_px)) if config.open_px > 1 else mask
+
+
+def finish_clean_up(eroded: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """Complete the opening of the ``eroded`` mask, give back the rim (pixels whose own T
+    passes, ``above_threshold``), close."""
+    mask = cv2.dilate(eroded, _square(config.open_px)) if config.open_px > 1 else eroded
     if config.recover_px > 0:
-        grown = cv2.dilate(mask, np.ones((2 * config.recover_px + 1,) * 2, np.uint8))
+        grown = cv2.dilate(mask, _square(2 * config.recover_px + 1))
         mask = grown & above_threshold.view(np.uint8)
     if config.close_px > 1:
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((config.close_px, config.close_px), np.uint8))
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _square(config.close_px))
     return mask
+
+
+@lru_cache(maxsize=8)
+def _square(size: int) -> np.ndarray:
+    return np.ones((size, size), np.uint8)
