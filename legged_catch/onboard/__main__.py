@@ -13,6 +13,7 @@ import math
 import signal
 import sys
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -91,37 +92,30 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def _finite_number(text: str, acceptable: Callable[[float], bool], expected: str) -> float:
+    """``text`` as a finite float that ``acceptable`` takes, else argparse's one-line error saying ``expected``."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and acceptable(value)):
+        raise argparse.ArgumentTypeError(f"must be {expected}, got {text!r}")
+    return value
+
+
 def parse_rate_hz(text: str) -> float:
     """A positive, finite rate in Hz (argparse type)."""
-    try:
-        rate = float(text)
-    except ValueError:
-        rate = math.nan
-    if not (math.isfinite(rate) and rate > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number of updates per second, got {text!r}")
-    return rate
+    return _finite_number(text, lambda rate: rate > 0, "a positive number of updates per second")
 
 
 def parse_reach_gain(text: str) -> float:
     """A finite gain >= 1 (argparse type)."""
-    try:
-        gain = float(text)
-    except ValueError:
-        gain = math.nan
-    if not (math.isfinite(gain) and gain >= 1.0):
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 1, got {text!r}")
-    return gain
+    return _finite_number(text, lambda gain: gain >= 1.0, "a finite number >= 1")
 
 
 def parse_positive_metres(text: str) -> float:
     """A positive, finite distance (argparse type)."""
-    try:
-        metres = float(text)
-    except ValueError:
-        metres = math.nan
-    if not (math.isfinite(metres) and metres > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive distance in metres, got {text!r}")
-    return metres
+    return _finite_number(text, lambda metres: metres > 0, "a positive distance in metres")
 
 
 def parse_positive_int(text: str) -> int:
