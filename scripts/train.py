@@ -158,7 +158,7 @@ def train(args: argparse.Namespace) -> Runner:
         if group.is_main:
             print(f"[train] resumed from {resume_from}; continuing at iteration {runner.current_learning_iteration}")
     if init_from:
-        warm_start(runner, env, init_from, init_from.parent)
+        warm_start(runner, env, init_from)
         if group.is_main:
             print(f"[train] weights from {init_from} (matched by observation term); optimizer fresh")
 

@@ -29,8 +29,8 @@ def source_layouts(run_dir: Path, sizes: dict[str, int]) -> dict[str, list[tuple
     unknown = [t for t in obs["policy"] + obs["critic_extra"] if t not in sizes]
     if unknown:
         raise ValueError(f"warm start: the source observes {unknown}, which the new task does not")
-    rows = lambda terms: [(t, sizes[t], float(obs["scales"].get(t, 1.0))) for t in terms]  # noqa: E731
-    return {"actor": rows(obs["policy"]), "critic": rows(obs["policy"] + obs["critic_extra"])}
+    groups = {"actor": obs["policy"], "critic": obs["policy"] + obs["critic_extra"]}
+    return {model: [(t, sizes[t], float(obs["scales"].get(t, 1.0))) for t in terms] for model, terms in groups.items()}
 
 
 def widen_first_layer(weight: torch.Tensor, source: list[tuple[str, int, float]], target: ObservationGroup,
@@ -57,12 +57,12 @@ def widen_first_layer(weight: torch.Tensor, source: list[tuple[str, int, float]]
     return widened
 
 
-def widened_state(checkpoint: Path, run_dir: Path, groups: dict[str, ObservationGroup]) -> dict:
-    """The actor and critic state dicts of ``checkpoint`` (in ``run_dir``) for the observation ``groups``
-    ("policy", "critic") of the new task, in the form ``PPO.load`` takes."""
+def widened_state(checkpoint: Path, groups: dict[str, ObservationGroup]) -> dict:
+    """The actor and critic state dicts of ``checkpoint`` (its folder holds the run's env_cfg.json) for the
+    observation ``groups`` ("policy", "critic") of the new task, in the form ``PPO.load`` takes."""
     loaded = torch.load(checkpoint, map_location="cpu", weights_only=False)
     sizes = {t.name: t.size for g in groups.values() for t in g.terms}
-    layouts = source_layouts(run_dir, sizes)
+    layouts = source_layouts(Path(checkpoint).parent, sizes)
     state = {}
     for model, group in (("actor", groups["policy"]), ("critic", groups["critic"])):
         weights = dict(loaded[f"{model}_state_dict"])
@@ -71,8 +71,8 @@ def widened_state(checkpoint: Path, run_dir: Path, groups: dict[str, Observation
     return state
 
 
-def warm_start(runner, env, checkpoint: Path, run_dir: Path) -> None:
+def warm_start(runner, env, checkpoint: Path) -> None:
     """Load ``checkpoint``'s actor and critic into ``runner``, widened to ``env``'s observations (the
     optimizer and the iteration count start fresh)."""
-    state = widened_state(checkpoint, run_dir, env.obs_groups)
+    state = widened_state(checkpoint, env.obs_groups)
     runner.alg.load(state, {"actor": True, "critic": True}, strict=True)
