@@ -36,10 +36,9 @@ cat "$logs/finish/ranking.txt"
 [[ -n $best ]] || { echo "finish: no variant could be scored"; exit 1; }
 flags=""
 for entry in "${VARIANTS[@]}"; do
-  IFS='|' read -r name factor variant_flags <<< "$entry"
-  [[ $name == "$best" ]] && flags=$variant_flags
+  IFS='|' read -r name factor init variant_flags <<< "$entry"
+  [[ $name == "$best" ]] && flags=$variant_flags  # not INIT_FROM: the resumed run continues the weights it has
 done
-flags=$(sed -E 's/--init_from +[^ ]+//' <<< "$flags")  # the resumed run continues the weights it has
 best_run=$(run_of "$best")
 best_envs=$(python -c "import json, sys; print(json.load(open(sys.argv[1]))['env']['num_envs'])" "$best_run/env_cfg.json")
 shipped_run=$best_run

@@ -21,7 +21,8 @@ restore_warp_cache
 started=$(date +%s)
 pids=()
 for entry in "${VARIANTS[@]}"; do
-  IFS='|' read -r name factor flags <<< "$entry"
+  IFS='|' read -r name factor init flags <<< "$entry"
+  [[ -n $init ]] && flags="--init_from $init $flags"
   # shellcheck disable=SC2086  # flags are words by design
   python scripts/train.py --task anymal_c_catch_throws --num_envs $(( envs * factor )) --device "$device" --seed 1 \
     --max_iterations "$iterations" --max_minutes "$minutes" --max_wall_minutes "$wall" --run_name "$name" --log_root "$logs" $flags \
