@@ -75,7 +75,8 @@ from legged_catch.training.runner import make_runner  # noqa: E402
 from legged_catch.training.runs import LOG_ROOT, find_checkpoint, find_run  # noqa: E402
 
 Policy = Callable[[TensorDict], torch.Tensor]
-TARGET_CHANGE_TOL = 1e-6  # m; a larger jump of the world-frame target between steps is a new target
+TARGET_CHANGE_TOL = 1e-6  # m; a larger jump of the world-frame target between steps is a new target,
+# unless the target is the net itself: the throws task's wait, where the target follows the net every step
 
 
 @dataclass
@@ -96,7 +97,7 @@ class VideoCfg:
 class PlayTrace:
     """What one play rollout recorded, per control step (rows) and env (columns)."""
     distance: np.ndarray        # net-to-target distance, m
-    target_changed: np.ndarray  # the target moved at this step (resample or reset)
+    target_changed: np.ndarray  # the target moved at this step to a point off the net (resample, throw, reset)
     reset: np.ndarray           # the env was reset at this step (fall or time-out)
     dt: float                   # control period, s
 
@@ -161,7 +162,8 @@ def rollout(env: AnymalCCatch, policy: Policy, steps: int, video: TrackingVideo 
             last_target = env.target_pos_w.clone()
             obs, _, dones, _ = env.step(policy(obs))
             distance[k] = (env.net_pos_w - env.target_pos_w).norm(dim=1).cpu().numpy()
-            changed[k] = ((env.target_pos_w - last_target).norm(dim=1) > TARGET_CHANGE_TOL).cpu().numpy()
+            moved = (env.target_pos_w - last_target).norm(dim=1) > TARGET_CHANGE_TOL
+            changed[k] = (moved & (torch.from_numpy(distance[k]).to(moved.device) > TARGET_CHANGE_TOL)).cpu().numpy()
             reset[k] = dones.cpu().numpy()
             if video and (k + 1) % video.frame_every == 0:
                 video.add_frame()

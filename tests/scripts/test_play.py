@@ -125,3 +125,18 @@ def test_bad_flags_are_rejected(play, argv, message, capsys):
     with pytest.raises(SystemExit):
         play.main(argv)
     assert message in capsys.readouterr().err
+
+
+class NetFollowingEnv(ScriptedEnv):
+    """As ScriptedEnv, but env 0's target is its own net, as in the throws task's wait."""
+
+    def step(self, actions):
+        out = super().step(actions)
+        self.target_pos_w[0] = self.net_pos_w[0]
+        return out
+
+
+def test_a_target_that_is_the_net_itself_is_no_target_change(play):
+    trace = play.rollout(NetFollowingEnv(), lambda obs: torch.zeros(2, 12), steps=5)
+    np.testing.assert_allclose(trace.distance[:, 0], 0.0, atol=1e-6)
+    assert np.argwhere(trace.target_changed).tolist() == [[2, 1]]  # only env 1's jump
