@@ -50,7 +50,7 @@ from legged_catch.simrobot.runner_process import RunnerProcess
 from legged_catch.simrobot.truth_estimator import TruthEstimator
 
 # Paper Table I: catch success by throw speed (22 throws in all, within 0.6 m of the net).
-TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch/policy.onnx"
+TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch_throws/policy.onnx"  # the catcher (the tracker: anymal_c_catch)
 MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
 NET_RADIUS = NetRing().radius
 

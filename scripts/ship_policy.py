@@ -2,7 +2,7 @@
 """Package a trained run as the shipped policy: checkpoint, ONNX + metadata, metrics, learning curve.
 
     python scripts/train.py --num_envs 4096 --max_iterations 1000 --seed 1 --run_name shipped
-    python scripts/ship_policy.py --load_run -1 --out resources/policies/anymal_c_catch
+    python scripts/ship_policy.py --load_run -1      # -> resources/policies/anymal_c_catch (named after --task)
 
 Writes into --out: model.pt (the checkpoint), policy.onnx and policy.json (checked against torch
 like export_onnx.py), metrics.json (the tracking evaluation of evaluate_tracking.py on --eval_envs
@@ -63,7 +63,7 @@ def main(argv=None) -> int:
                    help="task whose targets the tracking evaluation draws (default: --task), observed as --task does")
     add_checkpoint_args(p)
     p.add_argument("--log_root", default=str(LOG_ROOT))
-    p.add_argument("--out", default=str(RESOURCES_DIR / "policies" / "anymal_c_catch"))
+    p.add_argument("--out", default=None, help="folder to write (default: resources/policies/<task>)")
     p.add_argument("--device", default=None)
     p.add_argument("--eval_envs", type=int, default=1024,
                    help=f"worlds for the tracking and reach evaluations (at least {len(REACH_OFFSETS_B)})")
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     device = args.device or default_device()
     run = find_run(args.task, args.load_run, root=Path(args.log_root))
     ckpt = find_checkpoint(run, args.checkpoint)
-    out = Path(args.out)
+    out = Path(args.out) if args.out else RESOURCES_DIR / "policies" / args.task
     out.mkdir(parents=True, exist_ok=True)
 
     eval_task = args.eval_task or args.task

@@ -2,7 +2,7 @@
 # The GPU call after scripts/gpu/sweep.sh: score each variant's reach, continue the best one for MINUTES
 # more (seed 2), and ship it: ONNX, metadata, learning curve, and metrics.json with the tracking on the
 # paper's targets and the reach of 0.5/0.6 m sideways, 0.1 m up, 0.2 m down jumps on NUM_ENVS worlds
-# (issue 19's items 1-2). Hands back $OUT/shipped.tgz (unpack it into resources/policies/anymal_c_catch/),
+# (issue 19's items 1-2). Hands back $OUT/shipped.tgz (unpack it into resources/policies/anymal_c_catch_throws/),
 # $OUT/run_<best>_resumed.tgz (to resume later) and $OUT/finish_logs.tgz (reach results, ranking, logs).
 #
 #   bash scripts/gpu/finish.sh [MINUTES [NUM_ENVS [DEVICE [ITERATIONS]]]]   # defaults: 5 min, 1024, cuda:0, no cap

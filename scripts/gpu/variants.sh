@@ -4,10 +4,10 @@
 # Each changes a few settings of anymal_c_catch_throws (train.py flags); docs/experiments/agile_policy.md
 # keeps what they measured. From scratch, four variants learned nothing in 125 iterations each, and one
 # with 8192 worlds nothing in 435 (session 13): so these start from the shipped tracker's weights.
-SHIPPED=resources/policies/anymal_c_catch
+TRACKER=resources/policies/anymal_c_catch  # the paper-task tracker the catcher is fine-tuned from
 VARIANTS=(
-  "warm|1|$SHIPPED|"
-  "warm_eager|1|$SHIPPED|--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2"
+  "warm|1|$TRACKER|"
+  "warm_eager|1|$TRACKER|--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2"
 )
 # SWEEP_ONLY="warm" keeps only those (a shorter GPU call trains fewer side by side).
 if [[ -n ${SWEEP_ONLY:-} ]]; then
