@@ -2,14 +2,18 @@
 # NAME|ENVS_FACTOR|INIT_FROM|train.py flags (the variant trains ENVS_FACTOR times the sweep's NUM_ENVS worlds,
 # starting from the weights of the policy folder INIT_FROM, empty: from scratch; finish.sh resumes with the flags alone).
 # Each changes a few settings of anymal_c_catch_throws (train.py flags); docs/experiments/agile_policy.md
-# keeps what they measured. From scratch, four variants learned nothing in 125 iterations each, and one
-# with 8192 worlds nothing in 435 (session 13): so these start from the shipped tracker's weights.
-TRACKER=resources/policies/anymal_c_catch  # the paper-task tracker the catcher is fine-tuned from
+# keeps what they measured. From scratch nothing was learned in 450 iterations (session 13); from the tracker's
+# weights warm_eager reached 0.5 m in 0.16-0.18 s and was shipped as the catcher (session 14). These go on
+# from the catcher: taller targets (it misses the disk's high and low throws: the throws task drew heights within
+# 0.15 m of the net's) and shorter deadlines (its misses are the fastest throws aimed 0.4-0.6 m away).
+# A name must not end with another's "_name" (finish.sh finds a variant's run by that suffix).
+CATCHER=resources/policies/anymal_c_catch_throws  # warm_eager of session 14
+EAGER="--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2"
 VARIANTS=(
-  "warm|1|$TRACKER|"
-  "warm_eager|1|$TRACKER|--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2"
+  "tall|1|$CATCHER|$EAGER --cfg targets.range_z=0.3 --cfg targets.height_band=0.3"
+  "quick|1|$CATCHER|$EAGER --cfg throws.time_to_impact_s=[0.1,0.5]"
 )
-# SWEEP_ONLY="warm" keeps only those (a shorter GPU call trains fewer side by side).
+# SWEEP_ONLY="tall" keeps only those (a shorter GPU call trains fewer side by side).
 if [[ -n ${SWEEP_ONLY:-} ]]; then
   kept=()
   for entry in "${VARIANTS[@]}"; do [[ " $SWEEP_ONLY " == *" ${entry%%|*} "* ]] && kept+=("$entry"); done

@@ -11,7 +11,7 @@ import tarfile
 
 from legged_catch import ROOT_DIR
 
-VARIANTS = ("warm", "warm_eager")
+VARIANTS = ("tall", "quick")
 
 
 def _members(path) -> list[str]:
@@ -36,10 +36,12 @@ def test_sweep_then_finish_dry_run_on_the_cpu(tmp_path):
         names = _members(out / f"run_{name}.tgz")
         assert [n.rsplit("/", 1)[1] for n in names if "model_" in n] == ["model_0.pt"]
         assert any(n.endswith("/env_cfg.json") for n in names) and any("/events." in n for n in names)
-        # the warm start is recorded, so that ship_policy.py counts the shipped tracker's training too
+        # the warm start is recorded, so that ship_policy.py counts the shipped catcher's training too
         assert _read(out / f"run_{name}.tgz", "resumed_from.json")["checkpoint"] == "model.pt"
-    assert _read(out / "run_warm_eager.tgz", "env_cfg.json")["rewards"]["scales"]["catch_bonus"] == 6
-    assert {"train_warm.log", "train_warm_eager.log"} <= {n.removeprefix("./") for n in _members(out / "sweep_logs.tgz")}
+    tall, quick = (_read(out / f"run_{name}.tgz", "env_cfg.json") for name in VARIANTS)
+    assert tall["targets"]["height_band"] == 0.3 and tall["rewards"]["scales"]["catch_bonus"] == 6
+    assert quick["throws"]["time_to_impact_s"] == [0.1, 0.5]
+    assert {"train_tall.log", "train_quick.log"} <= {n.removeprefix("./") for n in _members(out / "sweep_logs.tgz")}
 
     finish = subprocess.run(["bash", "scripts/gpu/finish.sh", "5", "12", "cpu", "1"], cwd=ROOT_DIR, env=env,
                             capture_output=True, text=True, timeout=900)
@@ -51,7 +53,7 @@ def test_sweep_then_finish_dry_run_on_the_cpu(tmp_path):
     assert "ranking.txt" in {n.removeprefix("./") for n in _members(out / "finish_logs.tgz")}
     metrics = _read(out / "shipped.tgz", "metrics.json")
     assert metrics["task"] == "anymal_c_catch_throws" and metrics["eval_task"] == "anymal_c_catch"
-    assert metrics["fine_tuned_from"]["training_iterations"] > 0  # the shipped tracker it started from
+    assert metrics["fine_tuned_from"]["training_iterations"] > 0  # the shipped catcher it started from
     assert [row["offset_b_m"] for row in metrics["reach"]["offsets"]][-2:] == [[0.0, 0.0, 0.1], [0.0, 0.0, -0.2]]
     policy = _read(out / "shipped.tgz", "policy.json")
     assert [t["name"] for t in policy["observation"]][:2] == ["impact_point_b", "time_to_impact"]
