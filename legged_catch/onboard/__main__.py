@@ -27,7 +27,7 @@ from legged_catch.onboard.policy_metadata import PolicyMetadataError
 from legged_catch.onboard.reach_gain import ReachGainConfig
 from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 from legged_catch.onboard.service import serve
-from legged_catch.onboard.target_strategies import TARGET_STRATEGIES, strategy_of
+from legged_catch.onboard.target_strategies import DEFAULT_STRATEGY, TARGET_STRATEGIES
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.perception import CameraModel, Frontend
 from legged_catch.perception.dv_calibration import CalibrationError, read_dv_calibration
@@ -53,7 +53,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--stable-latch-within-s", type=parse_optional_seconds, default=NetTargetConfig.stable_latch_within_s,
                         help="a settled median latches only once the impact is predicted this near ('none': at any "
                              "time; docs/onboard.md, Net target strategies)")
-    parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=strategy_of(NetTargetConfig()),
+    parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=DEFAULT_STRATEGY,
                         help="how estimates become the net target: "
                              + "; ".join(f"{name}: {s.summary}" for name, s in TARGET_STRATEGIES.items()))
     parser.add_argument("--refine-until-s", type=float, default=NetTargetConfig.refine_until_s,

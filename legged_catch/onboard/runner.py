@@ -37,6 +37,7 @@ from legged_catch.onboard.observation import ObservationBuilder, ObservationErro
 from legged_catch.onboard.policy_metadata import PolicyMetadata, PolicyMetadataError
 from legged_catch.onboard.reach_gain import ReachGainConfig, commanded_target_b
 from legged_catch.onboard.safety import SafetyClamp
+from legged_catch.onboard.target_strategies import default_target_config
 
 
 class ImpactEstimate(Protocol):
@@ -76,7 +77,7 @@ class RunnerConfig:
     # wall time. 0 (at once) suits the robot, where the computing itself takes that time; a lock-step
     # simulator stops the robot's clock while the frontend computes, so it needs the time counted here.
     estimate_latency_s: float | None = 0.0
-    target: NetTargetConfig = field(default_factory=NetTargetConfig)
+    target: NetTargetConfig = field(default_factory=default_target_config)  # the default strategy's
     reach_gain: ReachGainConfig = field(default_factory=ReachGainConfig)  # what the policy is asked for (reach_gain.py)
     # With a live event source (``--events``): events and IMU come from it, not from the robot;
     # the camera pose is the base pose times this mount (4x4 T_base_camera, OpenCV camera axes),

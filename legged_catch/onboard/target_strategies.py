@@ -9,7 +9,9 @@ line (``--strategy``) and the evaluation name one choice instead of combining fl
 - ``refine``: as ``preview``, and after the latch every median that settles again moves the target,
   until the predicted impact is ``refine_until_s`` away (then it stays).
 
-docs/experiments/latch.md says what each caught in the closed loop and how the default was chosen.
+``refine`` is the runner's default since the catcher (session 14): a policy that reaches in 0.2 s can
+follow a target that improves while it moves; docs/experiments/latch.md says what each caught in the
+closed loop and how the default was chosen.
 """
 
 from __future__ import annotations
@@ -37,6 +39,14 @@ TARGET_STRATEGIES: dict[str, TargetStrategy] = {
     "refine": TargetStrategy("preview, then each median that settles again moves the latched target until "
                              "--refine-until-s before the impact", True, True),
 }
+
+
+DEFAULT_STRATEGY = "refine"
+
+
+def default_target_config() -> NetTargetConfig:
+    """The runner's net target settings when nothing is set: the latch rule's defaults, the default strategy."""
+    return TARGET_STRATEGIES[DEFAULT_STRATEGY].configure(NetTargetConfig())
 
 
 def strategy_of(config: NetTargetConfig) -> str | None:

@@ -6,7 +6,8 @@ import pytest
 
 from legged_catch.onboard.__main__ import parse_args, runner_config
 from legged_catch.onboard.net_target import NetTargetConfig
-from legged_catch.onboard.target_strategies import TARGET_STRATEGIES, strategy_of
+from legged_catch.onboard.runner import RunnerConfig
+from legged_catch.onboard.target_strategies import DEFAULT_STRATEGY, TARGET_STRATEGIES, default_target_config, strategy_of
 
 
 @pytest.mark.parametrize("name, preview, refine", [("latch", False, False), ("preview", True, False),
@@ -20,7 +21,9 @@ def test_each_strategy_sets_its_switches_and_keeps_the_rest(name, preview, refin
 
 
 def test_the_command_line_picks_a_strategy_and_defaults_to_the_configs():
-    assert parse_args(["--policy", "p.onnx"]).strategy == strategy_of(NetTargetConfig())
+    assert parse_args(["--policy", "p.onnx"]).strategy == DEFAULT_STRATEGY == "refine"
+    assert runner_config(parse_args(["--policy", "p.onnx"])).target == RunnerConfig().target == default_target_config()
+    assert strategy_of(default_target_config()) == "refine" and default_target_config().stable_latch_within_s == 0.4
     config = runner_config(parse_args(["--policy", "p.onnx", "--strategy", "refine", "--refine-until-s", "0.2",
                                        "--estimate-latency-ms", "12.5"]))
     assert config.target.refine_while_latched and config.target.preview_before_latch

@@ -12,7 +12,7 @@ from legged_catch import RESOURCES_DIR
 from legged_catch.actuators import make_actuator
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.onboard.policy_metadata import PolicyMetadata
-from legged_catch.onboard.runner import OnboardRunner
+from legged_catch.onboard.runner import OnboardRunner, RunnerConfig
 from legged_catch.onboard.service import serve
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint
 from legged_catch.simrobot.bridge import LockstepBridge
@@ -23,10 +23,11 @@ MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
 
 
 @contextlib.contextmanager
-def closed_loop(policy_path, estimator, state_timeout_s: float = 1.0, actuator: str = "pd"):
+def closed_loop(policy_path, estimator, state_timeout_s: float = 1.0, actuator: str = "pd",
+                config: RunnerConfig = RunnerConfig()):
     """Yield (runner, robot, bridge) with the robot standing at t = 0; stops the runner after."""
     metadata = PolicyMetadata()
-    runner = OnboardRunner(OnnxPolicy(policy_path), estimator)
+    runner = OnboardRunner(OnnxPolicy(policy_path), estimator, config)
     robot = MujocoRobot(MJCF, metadata.joint_names, make_actuator(actuator, 1, 12, "cpu"))
     robot.reset(np.asarray(metadata.default_joint_pos), time_s=0.0)
     stop = threading.Event()

@@ -49,7 +49,9 @@ def test_one_throw_end_to_end(tmp_path, events):
     assert all(np.all(np.isfinite(target)) for target in log.net_targets_b)
     # The frontend saw the ball: it latched a target near the true impact point.
     assert result.latched_target_error_m is not None and result.latched_target_error_m < 0.15
-    assert abs(result.crossing_target_error_m - result.latched_target_error_m) < 0.02  # held, and the robot stands
+    # The runner's default strategy (refine) moves the latched target as the estimate improves: this throw's
+    # target ends nearer the impact than it latched (8 cm -> 1 cm when written), within the net's radius.
+    assert result.crossing_target_error_m < min(result.latched_target_error_m + 0.02, 0.15)
     if events == "rehearsed":  # until the latch the robot retraced the rehearsal its events were rendered for
         assert log.replayed_steps > 0 and result.rehearsal_deviation_deg < 1e-9 and result.rehearsal_deviation_m < 1e-9
     else:

@@ -9,7 +9,7 @@ import pytest
 
 from legged_catch import ROOT_DIR
 from legged_catch.onboard.__main__ import runner_config
-from legged_catch.onboard.net_target import NetTargetConfig
+from legged_catch.onboard.target_strategies import default_target_config
 from legged_catch.onboard.reach_gain import ReachGainConfig
 
 SCRIPT = ROOT_DIR / "scripts/evaluate_catch.py"
@@ -57,7 +57,7 @@ def test_latch_flags_reach_the_runner_command_line(monkeypatch):
     defaults = runner_config(runner_parse_args(["--policy", "policy.onnx", *evaluate.runner_args(evaluate.parse_args())]))
     assert defaults.estimate_latency_s == 0.01  # the paper's 10 ms budget
     assert defaults.frontend_period_s == 0.01  # the paper's 100 Hz
-    assert defaults.target == NetTargetConfig()  # the runner's own strategy and latch rule
+    assert defaults.target == default_target_config()  # the runner's own strategy and latch rule
     assert defaults.reach_gain == ReachGainConfig()
 
 

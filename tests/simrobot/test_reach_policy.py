@@ -8,7 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from legged_catch.onboard.net_target import NetTargetConfig
 from legged_catch.onboard.policy_metadata import PolicyMetadata
+from legged_catch.onboard.runner import RunnerConfig
+from legged_catch.onboard.target_strategies import TARGET_STRATEGIES
 from legged_catch.simrobot.reach_policy import base_shift_jacobian, write_reach_policy
 from tests.simrobot.conftest import closed_loop
 
@@ -64,7 +67,9 @@ def test_reach_policy_moves_the_net_toward_a_latched_target(tmp_path, mjcf_model
     """The stand-in sways about the target (a linear law on a PD-driven body): judged on its mean."""
     metadata = PolicyMetadata()
     policy = write_reach_policy(tmp_path / "reach.onnx", mjcf_model, metadata)
-    with closed_loop(policy, ConstantEstimator([0.0, side * 0.08, 0.45], from_us=500_000)) as (runner, robot, bridge):
+    # latch: the point stays where it latched (refine would re-latch the same base-frame point as the body moves)
+    latch = RunnerConfig(target=TARGET_STRATEGIES["latch"].configure(NetTargetConfig()))
+    with closed_loop(policy, ConstantEstimator([0.0, side * 0.08, 0.45], from_us=500_000), config=latch) as (runner, robot, bridge):
         bridge.run(0.5)  # settle: no target yet, the reach policy stands
         net_site = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_SITE, "net_center")
         start = robot.data.site_xpos[net_site].copy()
