@@ -54,7 +54,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="a settled median latches only once the impact is predicted this near ('none': at any "
                              "time; docs/onboard.md, Net target strategies)")
     parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=DEFAULT_STRATEGY,
-                        help="how estimates become the net target: "
+                        help="how estimates become the net target (default %(default)s): "
                              + "; ".join(f"{name}: {s.summary}" for name, s in TARGET_STRATEGIES.items()))
     parser.add_argument("--refine-until-s", type=float, default=NetTargetConfig.refine_until_s,
                         help="--strategy refine: a latched target stops moving once the impact is this near")
