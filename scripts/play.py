@@ -161,9 +161,10 @@ def rollout(env: AnymalCCatch, policy: Policy, steps: int, video: TrackingVideo 
         for k in range(steps):
             last_target = env.target_pos_w.clone()
             obs, _, dones, _ = env.step(policy(obs))
-            distance[k] = (env.net_pos_w - env.target_pos_w).norm(dim=1).cpu().numpy()
+            off_net = (env.net_pos_w - env.target_pos_w).norm(dim=1)
+            distance[k] = off_net.cpu().numpy()
             moved = (env.target_pos_w - last_target).norm(dim=1) > TARGET_CHANGE_TOL
-            changed[k] = (moved & (torch.from_numpy(distance[k]).to(moved.device) > TARGET_CHANGE_TOL)).cpu().numpy()
+            changed[k] = (moved & (off_net > TARGET_CHANGE_TOL)).cpu().numpy()
             reset[k] = dones.cpu().numpy()
             if video and (k + 1) % video.frame_every == 0:
                 video.add_frame()

@@ -9,8 +9,8 @@ import pytest
 
 from legged_catch import ROOT_DIR
 from legged_catch.onboard.__main__ import runner_config
-from legged_catch.onboard.target_strategies import default_target_config
 from legged_catch.onboard.reach_gain import ReachGainConfig
+from legged_catch.onboard.target_strategies import default_target_config
 
 SCRIPT = ROOT_DIR / "scripts/evaluate_catch.py"
 
