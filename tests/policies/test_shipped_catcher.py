@@ -5,20 +5,16 @@ from __future__ import annotations
 
 import json
 
-import torch
-
 from legged_catch import RESOURCES_DIR
-from legged_catch.registry import task_registry
-from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
+from legged_catch.training.policies import load_onnx_policy
 from legged_catch.training.reach import step_response
-from legged_catch.training.runs import find_checkpoint
+from tests.policies.conftest import SHIPPED_FILES, assert_checkpoint_and_onnx_agree, reset_seeded
 
 CATCHER = RESOURCES_DIR / "policies" / "anymal_c_catch_throws"
 
 
 def test_catcher_artefacts_are_complete_and_name_the_time_to_impact():
-    names = {"model.pt", "policy.onnx", "policy.json", "metrics.json", "learning_curve.png", "env_cfg.json"}
-    assert names <= {p.name for p in CATCHER.iterdir()}
+    assert SHIPPED_FILES <= {p.name for p in CATCHER.iterdir()}
     meta = json.loads((CATCHER / "policy.json").read_text())
     assert meta["task"] == "anymal_c_catch_throws"
     terms = [term["name"] for term in meta["observation"]]
@@ -29,13 +25,7 @@ def test_catcher_artefacts_are_complete_and_name_the_time_to_impact():
 
 
 def test_catcher_checkpoint_and_onnx_agree(throws_env):
-    _, runner_cfg = task_registry.make_cfgs("anymal_c_catch_throws")
-    checkpoint = find_checkpoint(CATCHER)
-    torch_policy = load_checkpoint_policy(throws_env, runner_cfg, checkpoint, "cpu")
-    obs = throws_env.get_observations()["policy"]
-    onnx_policy = load_onnx_policy(CATCHER / "policy.onnx", obs.shape[1])
-    with torch.no_grad():
-        assert torch.max(torch.abs(torch_policy(obs) - onnx_policy(obs))).item() < 1e-5
+    assert_checkpoint_and_onnx_agree(throws_env, "anymal_c_catch_throws", CATCHER)
 
 
 def test_catcher_gets_the_net_to_a_half_metre_sideways_jump_within_a_quarter_second(throws_env):
@@ -43,11 +33,7 @@ def test_catcher_gets_the_net_to_a_half_metre_sideways_jump_within_a_quarter_sec
     # 0.15 s ahead; the tracker it started from needed 0.32-0.34 s.
     env = throws_env
     policy = load_onnx_policy(CATCHER / "policy.onnx", env.get_observations()["policy"].shape[1])
-    torch.manual_seed(0)
-    env.gen.manual_seed(0)
-    env.reset_idx(torch.arange(env.num_envs))
-    env._refresh_state()
-    env.obs = env._compute_observations()
+    reset_seeded(env)
     result = step_response(env, policy, [(0.0, 0.5, 0.0), (0.0, -0.5, 0.0)], settle_s=0.5, hold_s=0.5,
                            times_s=(0.25, 0.5), time_to_impact_s=0.15)
     print(json.dumps(result["offsets"]))

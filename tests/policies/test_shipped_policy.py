@@ -8,19 +8,17 @@ import pytest
 import torch
 
 from legged_catch import RESOURCES_DIR
-from legged_catch.registry import task_registry
-from legged_catch.training.policies import load_checkpoint_policy, load_onnx_policy
-from legged_catch.training.runs import find_checkpoint
+from legged_catch.training.policies import load_onnx_policy
 from legged_catch.training.reach import step_response
 from legged_catch.training.tracking import evaluate
+from tests.policies.conftest import SHIPPED_FILES, assert_checkpoint_and_onnx_agree, reset_seeded
 from tests.scripts.conftest import load_script
 
 SHIPPED = RESOURCES_DIR / "policies" / "anymal_c_catch"
 
 
 def test_shipped_artefacts_are_complete_and_consistent():
-    names = {"model.pt", "policy.onnx", "policy.json", "metrics.json", "learning_curve.png", "env_cfg.json"}
-    assert names <= {p.name for p in SHIPPED.iterdir()}
+    assert SHIPPED_FILES <= {p.name for p in SHIPPED.iterdir()}
     metrics = json.loads((SHIPPED / "metrics.json").read_text())
     assert metrics["onnx_max_abs_diff"] < 1e-5 and metrics["num_samples"] > 1000
     assert metrics["health"]["overflow"] == 0 and metrics["health"]["nonfinite"] == 0
@@ -43,7 +41,7 @@ def test_shipped_onnx_keeps_net_on_fixed_targets(rough_env, monkeypatch):
 
 def _mean_distance(env, policy) -> float:
     """Mean over 8 worlds and 4 s (from the reset, so the approach counts) of the net-to-target distance."""
-    _reset(env)
+    reset_seeded(env)
     result = evaluate(env, policy, delay_s=1.0, seconds=4.0)
     assert result["fall_rate"] == 0.0
     assert set(result["reach_mean_distance_m"]) == {"0.25", "0.5"}
@@ -51,25 +49,8 @@ def _mean_distance(env, policy) -> float:
     return sum(trace) / len(trace)
 
 
-def _reset(env) -> None:
-    """Every world restarts, seeded: the test does not depend on what ran before."""
-    torch.manual_seed(0)
-    env.gen.manual_seed(0)
-    env.reset_idx(torch.arange(env.num_envs))
-    env._refresh_state()
-    env.obs = env._compute_observations()
-
-
 def test_shipped_checkpoint_and_onnx_agree(rough_env):
-    """play.py / evaluate_tracking.py load the folder's model.pt; the robot runs policy.onnx: same actions."""
-    _, runner_cfg = task_registry.make_cfgs("anymal_c_catch")
-    checkpoint = find_checkpoint(SHIPPED)
-    assert checkpoint == SHIPPED / "model.pt"
-    torch_policy = load_checkpoint_policy(rough_env, runner_cfg, checkpoint, "cpu")
-    obs = rough_env.get_observations()["policy"]
-    onnx_policy = load_onnx_policy(SHIPPED / "policy.onnx", obs.shape[1])
-    with torch.no_grad():
-        assert torch.max(torch.abs(torch_policy(obs) - onnx_policy(obs))).item() < 1e-5
+    assert_checkpoint_and_onnx_agree(rough_env, "anymal_c_catch", SHIPPED)
 
 
 def test_evaluate_tracking_script_on_the_shipped_onnx(tmp_path, capsys):
@@ -89,7 +70,7 @@ def test_shipped_onnx_gets_the_net_to_a_sideways_jump_within_half_a_second(rough
     # scripts/evaluate_reach.py on 120 CPU worlds: a 0.3 m jump is inside the net's radius after 0.13 s.
     monkeypatch.setattr(rough_env.cfg.domain_rand, "push_robots", False)
     policy = load_onnx_policy(SHIPPED / "policy.onnx", rough_env.get_observations()["policy"].shape[1])
-    _reset(rough_env)
+    reset_seeded(rough_env)
     result = step_response(rough_env, policy, [(0.0, 0.3, 0.0), (0.0, -0.3, 0.0)], settle_s=0.5, hold_s=1.0)
     for row in result["offsets"]:
         assert row["worlds"] >= 3
