@@ -90,19 +90,33 @@ def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums_counts: np
     return emptied
 
 
-@numba.njit("void(f4[:, ::1], f8, f8, f4[:, ::1], i8, i8, i8, i8)", cache=True, nogil=True, error_model="numpy")
+# Reassociation lets the sum vectorise (in order, each add waits for the previous one: 0.5 ms
+# per image); it changes the mean by float32 rounding of partial sums, far below what matters.
+@numba.njit("f8(f4[::1])", cache=True, nogil=True, fastmath={"reassoc", "nsz"})
+def _sum(values: np.ndarray) -> float:
+    """The float32 sum of ``values`` (one image row), as float64."""
+    total = _F32(0.0)
+    for i in range(values.size):
+        total += values[i]
+    return total
+
+
+@numba.njit("f8(f4[:, ::1], f8, f8, f4[:, ::1], i8, i8, i8, i8)", cache=True, nogil=True, error_model="numpy")
 def normalise_window(
     sums_counts: np.ndarray, offset_s: float, inverse_duration: float, out: np.ndarray, x0: int, y0: int, x1: int, y1: int,
-) -> None:
+) -> float:
     """``out`` = (sum of (t - t_start)) / (count * dT) on the box and 0 outside it (every pixel is
     written: ``out`` may be uninitialised), from the flat canvas ``sums_counts`` (per pixel: the
     sum of the times since the anchor, the count; ``offset_s`` = anchor - window start). Empty
-    pixels hold exactly 0 in both, so 0 / 1 keeps them 0. Row by row on 1-D slices of the flat
-    buffer, which the compiler vectorises (2-D indexing ran 2.4x slower: its strided pair
-    loads stay scalar); writing the zeros here saves a separate pass over a fresh array."""
+    pixels hold exactly 0 in both, so 0 / 1 keeps them 0. Returns the sum of ``out`` (float64
+    per row, for the image's mean: a second pass over the box cost 0.06 ms at 2 Mev/s). Row by
+    row on 1-D slices of the flat buffer, which the compiler vectorises (2-D indexing ran 2.4x
+    slower: its strided pair loads stay scalar); writing the zeros here saves a separate pass
+    over a fresh array."""
     height, width = out.shape
     offset, scale, one, zero = _F32(offset_s), _F32(inverse_duration), _F32(1.0), _F32(0.0)
     flat_in, flat_out = sums_counts.reshape(-1), out.reshape(-1)
+    total = 0.0
     for y in range(height):
         row_out = flat_out[y * width : (y + 1) * width]
         if y < y0 or y >= y1:
@@ -115,3 +129,6 @@ def normalise_window(
         for i in range(x1 - x0):
             count = pairs[2 * i + 1]
             box_out[i] = (count * offset + pairs[2 * i]) * scale / max(count, one)
+        total += _sum(box_out)
+    return total
+

@@ -21,6 +21,8 @@ import numpy as np
 
 from legged_catch.perception.timestamp_image import TimestampImage
 
+SMOOTHING_TAPS = 7  # the compiled Gaussian's length; shorter kernels are padded with zero taps
+
 
 @dataclass(frozen=True)
 class SegmentationConfig:
@@ -31,7 +33,7 @@ class SegmentationConfig:
     # Cap (not in the reference code): rho reaches at most 1 - mean, about 0.5; a threshold
     # near that keeps too little of the ball. 0.3 = the reference threshold at 0.2 rad/s. inf = off.
     theta_max: float = 0.3
-    smoothing_px: int = 7  # Gaussian taps before thresholding (odd; 1 = off)
+    smoothing_px: int = 7  # Gaussian taps before thresholding (odd, at most 7; 1 = off)
     smoothing_sigma_px: float = 1.0
     open_px: int = 3
     recover_px: int = 2  # give back the object's rim that smoothing against empty pixels erodes
@@ -43,8 +45,8 @@ class SegmentationConfig:
         return self.open_px + 2 * self.recover_px + 2 * self.close_px
 
     def __post_init__(self) -> None:
-        if self.smoothing_px < 1 or self.smoothing_px % 2 == 0:
-            raise ValueError(f"smoothing_px must be odd and >= 1, got {self.smoothing_px}")
+        if self.smoothing_px not in (1, 3, 5, SMOOTHING_TAPS):
+            raise ValueError(f"smoothing_px must be 1, 3, 5 or {SMOOTHING_TAPS} (odd, at most the compiled filter's taps), got {self.smoothing_px}")
         if not self.theta_max >= self.theta0:  # also rejects NaN
             raise ValueError(f"theta_max must be >= theta0 ({self.theta0}), got {self.theta_max}")
         for name in ("open_px", "close_px"):
@@ -127,23 +129,25 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
         if x1 <= x0 or y1 <= y0:
             return Foreground.empty(normalised.shape)
     region = normalised[y0:y1, x0:x1]
-    smoothed = region
-    if config.smoothing_px > 1:
-        # The region's edges are the image's (replicated, as for the whole image) or lie beyond
-        # the Gaussian's reach from any occupied pixel (zeros, which replicate as zeros).
-        taps = gaussian_taps(config.smoothing_px, config.smoothing_sigma_px)
-        smoothed = cv2.sepFilter2D(region, cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
     threshold = np.float32(image.normalised_t_of_rho(rho_threshold(config, gyro_rad_s)))
+    # The region's edges are the image's (replicated, as for the whole image) or lie beyond the
+    # Gaussian's reach from any occupied pixel (zeros, which replicate as zeros). The column pass
+    # runs only where a row-smoothed pixel passes within the Gaussian's reach (a weighted mean
+    # exceeds the threshold only if one of its terms does): a few % of the region.
+    taps = gaussian_taps(config.smoothing_px, config.smoothing_sigma_px)
+    rows_smoothed = np.empty(region.shape, np.float32)
+    left, top, right, bottom = smooth_and_box(normalised, x0, y0, x1, y1, taps, threshold, _BLOCK_PX, rows_smoothed)
     # Isolated pixels that pass the threshold can spread over the view while the opening keeps
     # only the blobs (the ball): its erosion runs on the box of the passing pixels, the rest of
     # the clean-up on the box of what the erosion keeps, each grown by the clean-up's reach
     # (the second box lies inside the first).
     margin = config.margin_px
-    left, top, right, bottom = box_above(np.ascontiguousarray(smoothed), threshold)
     if right <= left:
         return Foreground.empty(normalised.shape)
-    outer = slice(max(0, top - margin), bottom + margin), slice(max(0, left - margin), right + margin)
-    eroded = erode_for_opening(np.greater(smoothed[outer], threshold).view(np.uint8), config)
+    outer = slice(max(0, top - margin), min(region.shape[0], bottom + margin)), slice(max(0, left - margin), min(region.shape[1], right + margin))
+    smoothed = np.empty((outer[0].stop - outer[0].start, outer[1].stop - outer[1].start), np.float32)
+    smooth_columns(rows_smoothed, taps, outer[1].start, outer[0].start, outer[1].stop, outer[0].stop, smoothed)
+    eroded = erode_for_opening(np.greater(smoothed, threshold).view(np.uint8), config)
     inner = _bounding_box(eroded, margin)
     if inner is None:
         return Foreground.empty(normalised.shape)
@@ -154,31 +158,102 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
     if tight is None:
         return Foreground.empty(normalised.shape)
     rows, columns = _shifted(tight, box)
-    return Foreground(mask[tight], image.rho_of(smoothed[rows, columns]), (x0 + columns.start, y0 + rows.start), normalised.shape)
+    in_outer = _shifted(tight, inner)
+    return Foreground(mask[tight], image.rho_of(smoothed[in_outer]), (x0 + columns.start, y0 + rows.start), normalised.shape)
 
 
-# Compiled (or loaded from numba's cache) at import: np.greater and cv2.boundingRect over the
-# whole region were two passes (0.18 ms at 2 Mev/s); this is one, most rows left at their count.
-@numba.njit("UniTuple(i8, 4)(f4[:, ::1], f4)", cache=True, nogil=True)
-def box_above(image: np.ndarray, threshold: float) -> tuple[int, int, int, int]:
-    """(x0, y0, x1, y1), end exclusive, of the pixels above ``threshold``; x1 <= x0 if none."""
-    rows, columns = image.shape
-    x0, y0, x1, y1 = columns, rows, 0, 0
-    for r in range(rows):
-        row = image[r]
-        passing = 0
-        for c in range(columns):  # a count, which vectorises, before any search
-            passing += row[c] > threshold
-        if passing == 0:
+# The Gaussian as compiled passes (numba; compiled or loaded from its cache at import). OpenCV's
+# sepFilter2D over the whole region plus a pass for the box of the passing pixels cost 0.46 ms
+# per image at 2 Mev/s; the row pass alone costs about half, and the column pass is needed only
+# near the few row-smoothed pixels that pass. No fast-math: the taps are applied in order.
+_BLOCK_PX = 32  # columns per block of the column pass's skip test
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _weighted(taps, s0, s1, s2, s3, s4, s5, s6, out):
+    """out = taps[0] * s0 + ... + taps[6] * s6 (equal-length 1-D slices; vectorises)."""
+    w0, w1, w2, w3, w4, w5, w6 = taps[0], taps[1], taps[2], taps[3], taps[4], taps[5], taps[6]
+    for i in range(out.size):
+        out[i] = w0 * s0[i] + w1 * s1[i] + w2 * s2[i] + w3 * s3[i] + w4 * s4[i] + w5 * s5[i] + w6 * s6[i]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _row_pass(src, taps, dst):
+    """dst = src filtered by the 7 taps, its ends replicated."""
+    width = src.size
+    m = width - 6  # outputs whose taps all lie inside the row
+    if m > 0:
+        _weighted(taps, src[0:m], src[1 : m + 1], src[2 : m + 2], src[3 : m + 3], src[4 : m + 4], src[5 : m + 5], src[6 : m + 6], dst[3 : m + 3])
+    for e in range(6 if m > 0 else width):  # the three columns at each end (all if the row is short)
+        c = e if m <= 0 or e < 3 else m + e
+        total = np.float32(0.0)
+        for j in range(7):
+            total += taps[j] * src[min(width - 1, max(0, c + j - 3))]
+        dst[c] = total
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _column_pass(rows_smoothed, taps, r, c0, c1, out):
+    """out = the column filter at row r, columns c0:c1 (rows replicated at the edges)."""
+    last = rows_smoothed.shape[0] - 1
+    s = rows_smoothed
+    _weighted(taps, s[max(0, r - 3), c0:c1], s[max(0, r - 2), c0:c1], s[max(0, r - 1), c0:c1], s[r, c0:c1],
+              s[min(last, r + 1), c0:c1], s[min(last, r + 2), c0:c1], s[min(last, r + 3), c0:c1], out)
+
+
+@numba.njit("UniTuple(i8, 4)(f4[:, ::1], i8, i8, i8, i8, f4[::1], f4, i8, f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
+def smooth_and_box(image: np.ndarray, x0: int, y0: int, x1: int, y1: int, taps: np.ndarray, threshold: float, block: int,
+                   rows_smoothed: np.ndarray) -> tuple[int, int, int, int]:
+    """Row-filter ``image[y0:y1, x0:x1]`` by the 7 ``taps`` into ``rows_smoothed`` (the box's
+    edges replicated: OpenCV's BORDER_REPLICATE on the box) and return (x0, y0, x1, y1), end
+    exclusive and in the box, of the pixels whose column filter exceeds ``threshold`` (x1 <= x0
+    if none). The column filter runs only on the blocks of ``block`` columns where a row within
+    its reach has a passing row-filtered pixel, three rows behind the row filter, so that each
+    row is read again while it is in the cache."""
+    height, width = y1 - y0, x1 - x0
+    n_blocks = (width + block - 1) // block
+    flags = np.zeros((height, n_blocks), np.uint8)
+    near = np.zeros(n_blocks, np.int64)  # flagged rows among those within reach of the centre row
+    bx0, by0, bx1, by1 = width, height, 0, 0
+    column = np.empty(block, np.float32)
+    for r in range(height + 3):
+        if r < height:
+            row = rows_smoothed[r]
+            _row_pass(image[y0 + r, x0:x1], taps, row)
+            passing = 0
+            for i in range(width):  # a count, which vectorises, before any search
+                passing += row[i] > threshold
+            if passing:
+                for b in range(n_blocks):
+                    part = row[b * block : min(width, (b + 1) * block)]
+                    in_block = 0
+                    for i in range(part.size):
+                        in_block += part[i] > threshold
+                    flags[r, b] = in_block > 0
+                    near[b] += in_block > 0
+        centre = r - 3  # the rows within its reach are filtered now
+        if centre - 4 >= 0:  # that row left the reach
+            for b in range(n_blocks):
+                near[b] -= flags[centre - 4, b]
+        if centre < 0:
             continue
-        y0, y1 = min(y0, r), r + 1
-        first, last = 0, columns - 1
-        while not row[first] > threshold:
-            first += 1
-        while not row[last] > threshold:
-            last -= 1
-        x0, x1 = min(x0, first), max(x1, last + 1)
-    return x0, y0, x1, y1
+        for b in range(n_blocks):
+            if near[b] == 0:
+                continue
+            c0, c1 = b * block, min(width, (b + 1) * block)
+            _column_pass(rows_smoothed, taps, centre, c0, c1, column[: c1 - c0])
+            for i in range(c1 - c0):
+                if column[i] > threshold:
+                    bx0, bx1 = min(bx0, c0 + i), max(bx1, c0 + i + 1)
+                    by0, by1 = min(by0, centre), centre + 1
+    return bx0, by0, bx1, by1
+
+
+@numba.njit("void(f4[:, ::1], f4[::1], i8, i8, i8, i8, f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
+def smooth_columns(rows_smoothed: np.ndarray, taps: np.ndarray, x0: int, y0: int, x1: int, y1: int, out: np.ndarray) -> None:
+    """``out`` = the column filter of ``rows_smoothed`` on the box (its rows replicated at the edges)."""
+    for r in range(y1 - y0):
+        _column_pass(rows_smoothed, taps, y0 + r, x0, x1, out[r])
 
 
 def _bounding_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
@@ -197,9 +272,12 @@ def _shifted(box: tuple[slice, slice], within: tuple[slice, slice]) -> tuple[sli
 
 @lru_cache(maxsize=8)
 def gaussian_taps(size: int, sigma: float) -> np.ndarray:
-    """The 1-D Gaussian of ``cv2.GaussianBlur`` on float32 images (float32 taps): applied with
-    ``cv2.sepFilter2D`` it gives GaussianBlur's result, 1.3x faster on the whole canvas."""
-    return cv2.getGaussianKernel(size, sigma, cv2.CV_32F)
+    """The 1-D Gaussian of ``cv2.GaussianBlur`` on float32 images (float32 taps), centred in
+    :data:`SMOOTHING_TAPS` taps (zeros outside; size 1: the identity)."""
+    taps = np.zeros(SMOOTHING_TAPS, np.float32)
+    pad = (SMOOTHING_TAPS - size) // 2
+    taps[pad : pad + size] = cv2.getGaussianKernel(size, sigma, cv2.CV_32F).ravel() if size > 1 else 1.0
+    return taps
 
 
 def erode_for_opening(mask: np.ndarray, config: SegmentationConfig) -> np.ndarray:

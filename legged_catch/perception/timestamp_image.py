@@ -206,10 +206,9 @@ class TimestampImager:
         shape = (self._canvas_height, self._canvas_width)
         box = self._occupied_box()
         normalised, counts = np.empty(shape, dtype=np.float32), self._counts[:-1].reshape(shape)
-        normalise_window(self._sums_counts, (self._anchor_t_us - t_start_us) * 1e-6, 1.0 / duration_s, normalised, *box)
-        crop = (slice(box[1], box[3]), slice(box[0], box[2]))
+        total = normalise_window(self._sums_counts, (self._anchor_t_us - t_start_us) * 1e-6, 1.0 / duration_s, normalised, *box)
         occupied = self._n_occupied
-        mean_of_image = float(cv2.sumElems(normalised[crop])[0] / occupied) if occupied else 0.0
+        mean_of_image = total / occupied if occupied else 0.0
         # A ray of the anchor is R(turned) times itself in the end camera.
         to_camera = self.camera.K @ rotation_matrix(turned).T @ self._canvas_K_inverse
         return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us, box)

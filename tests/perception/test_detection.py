@@ -147,12 +147,25 @@ def test_components_are_the_bincount_means_of_the_largest_blobs():
         find_components(foreground, flow_u[:-1], flow_v, max_components=10)
 
 
-def test_box_above_is_the_bounding_rect_of_the_passing_pixels():
-    from legged_catch.perception.segmentation import box_above
+@pytest.mark.parametrize("size", [1, 3, 7])
+def test_compiled_smoothing_is_opencvs_gaussian_and_finds_the_box_of_the_passing_pixels(size):
+    """The row pass, the column pass and the box of the passing pixels against cv2.sepFilter2D
+    with replicated edges on a box of a larger image, at densities from none to half the pixels."""
+    from legged_catch.perception.segmentation import gaussian_taps, smooth_and_box, smooth_columns
 
     rng = np.random.default_rng(4)
+    taps = gaussian_taps(size, 1.0)
+    x0, y0, x1, y1 = 11, 5, 140, 93
     for density in (0.0, 1e-4, 0.01, 0.5):
-        image = np.where(rng.random((90, 130)) < density, 0.9, rng.random((90, 130)) * 0.5).astype(np.float32)
-        x, y, w, h = cv2.boundingRect((image > np.float32(0.8)).astype(np.uint8))
-        x0, y0, x1, y1 = box_above(image, np.float32(0.8))
-        assert (x0, y0, x1, y1) == (x, y, x + w, y + h) if w else x1 <= x0
+        image = np.where(rng.random((100, 150)) < density, 0.95, rng.random((100, 150)) * 0.5).astype(np.float32)
+        expected = cv2.sepFilter2D(image[y0:y1, x0:x1], cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
+        rows = np.empty((y1 - y0, x1 - x0), np.float32)
+        box = smooth_and_box(image, x0, y0, x1, y1, taps, np.float32(0.8), 32, rows)
+        smoothed = np.empty_like(rows)
+        smooth_columns(rows, taps, 0, 0, x1 - x0, y1 - y0, smoothed)
+        np.testing.assert_allclose(smoothed, expected, atol=1e-6)
+        x, y, w, h = cv2.boundingRect((smoothed > np.float32(0.8)).astype(np.uint8))
+        assert box == (x, y, x + w, y + h) if w else box[2] <= box[0]
+    part = np.empty((7, 9), np.float32)  # a box of the column pass's output, rows replicated at the edges
+    smooth_columns(rows, taps, 3, y1 - y0 - 7, 12, y1 - y0, part)
+    np.testing.assert_array_equal(part, smoothed[-7:, 3:12])

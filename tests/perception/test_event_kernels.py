@@ -74,11 +74,12 @@ def test_normalise_window_is_the_mean_time_since_the_window_start():
     sums[-1] = counts[-1] = 0
     out = np.full((HEIGHT, WIDTH), np.nan, np.float32)  # uninitialised: every pixel is written
     box = (10, 20, WIDTH - 30, HEIGHT - 5)
-    normalise_window(sums_counts, 0.004, 1.0 / 0.035, out, *box)
+    total = normalise_window(sums_counts, 0.004, 1.0 / 0.035, out, *box)
     c, s = counts[:-1].reshape(HEIGHT, WIDTH), sums[:-1].reshape(HEIGHT, WIDTH)
     expected = np.where(c > 0, (s + c * 0.004) / np.maximum(c, 1) / 0.035, 0.0)
     inner = (slice(box[1], box[3]), slice(box[0], box[2]))
     np.testing.assert_allclose(out[inner], expected[inner], rtol=1e-5, atol=1e-6)
+    assert total == pytest.approx(expected[inner].sum(), rel=1e-5)  # for the image's mean
     outer = np.ones_like(out, dtype=bool)
     outer[inner] = False
     assert not out[outer].any()  # zeros outside the box
