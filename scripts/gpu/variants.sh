@@ -4,17 +4,18 @@
 # Each changes a few settings of anymal_c_catch_throws (train.py flags); docs/experiments/agile_policy.md
 # keeps what they measured. From scratch nothing was learned in 450 iterations (session 13); from the tracker's
 # weights warm_eager reached 0.5 m in 0.16-0.18 s and was shipped as the catcher (session 14). These go on
-# from the catcher, ten times stiller while waiting: it sways twice as much as the tracker on the stance (base
-# 0.27 against 0.15 rad/s), and its latched estimates are worse for it (session 14); "tall" also draws targets up
-# to 0.3 m above and below the net (the throws task drew 0.15 m, and the catcher misses the disk's high and low throws).
+# from the catcher with warm_eager's rewards. Session 15's "still" (wait_still -1.0) swayed more and fell in most
+# closed-loop throws, and "tall" (targets 0.3 m above and below the net) lost its reach: both dropped. Next:
+# "quick" trains deadlines of 0.1-0.5 s (the task draws 0.15-0.8 s) because the frontend's first usable
+# estimate comes only 0.22 s before the impact, and "mixed" 0.1-0.8 s (the late ones without losing the early).
 # A name must not end with another's "_name" (finish.sh finds a variant's run by that suffix).
 CATCHER=resources/policies/anymal_c_catch_throws  # warm_eager of session 14
-STILL="--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2 --cfg rewards.scales.wait_still=-1.0"
+EAGER="--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2"
 VARIANTS=(
-  "still|1|$CATCHER|$STILL"
-  "tall|1|$CATCHER|$STILL --cfg targets.range_z=0.3 --cfg targets.height_band=0.3"
+  "quick|1|$CATCHER|$EAGER --cfg throws.time_to_impact_s=[0.1,0.5]"
+  "mixed|1|$CATCHER|$EAGER --cfg throws.time_to_impact_s=[0.1,0.8]"
 )
-# SWEEP_ONLY="still" keeps only those (a shorter GPU call trains fewer side by side).
+# SWEEP_ONLY="quick" keeps only those (a shorter GPU call trains fewer side by side).
 if [[ -n ${SWEEP_ONLY:-} ]]; then
   kept=()
   for entry in "${VARIANTS[@]}"; do [[ " $SWEEP_ONLY " == *" ${entry%%|*} "* ]] && kept+=("$entry"); done

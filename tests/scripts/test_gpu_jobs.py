@@ -11,7 +11,7 @@ import tarfile
 
 from legged_catch import ROOT_DIR
 
-VARIANTS = ("still", "tall")
+VARIANTS = ("quick", "mixed")
 
 
 def _members(path) -> list[str]:
@@ -38,10 +38,10 @@ def test_sweep_then_finish_dry_run_on_the_cpu(tmp_path):
         assert any(n.endswith("/env_cfg.json") for n in names) and any("/events." in n for n in names)
         # the warm start is recorded, so that ship_policy.py counts the shipped catcher's training too
         assert _read(out / f"run_{name}.tgz", "resumed_from.json")["checkpoint"] == "model.pt"
-    still, tall = (_read(out / f"run_{name}.tgz", "env_cfg.json") for name in VARIANTS)
-    assert still["rewards"]["scales"]["wait_still"] == -1.0 and still["rewards"]["scales"]["catch_bonus"] == 6
-    assert tall["targets"]["height_band"] == 0.3 and still["targets"]["height_band"] == 0.15
-    assert {"train_still.log", "train_tall.log"} <= {n.removeprefix("./") for n in _members(out / "sweep_logs.tgz")}
+    quick, mixed = (_read(out / f"run_{name}.tgz", "env_cfg.json") for name in VARIANTS)
+    assert quick["throws"]["time_to_impact_s"] == [0.1, 0.5] and mixed["throws"]["time_to_impact_s"] == [0.1, 0.8]
+    assert quick["rewards"]["scales"]["catch_bonus"] == 6 and mixed["rewards"]["scales"]["throw_approach"] == 2
+    assert {"train_quick.log", "train_mixed.log"} <= {n.removeprefix("./") for n in _members(out / "sweep_logs.tgz")}
 
     finish = subprocess.run(["bash", "scripts/gpu/finish.sh", "5", "12", "cpu", "1"], cwd=ROOT_DIR, env=env,
                             capture_output=True, text=True, timeout=900)
