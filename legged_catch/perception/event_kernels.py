@@ -90,8 +90,9 @@ def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums_counts: np
     return emptied
 
 
-# Reassociation lets the sum vectorise (in order, each add waits for the previous one: 0.5 ms
-# per image); it changes the mean by float32 rounding of partial sums, far below what matters.
+# Reassociation lets the sum vectorise (in order, each add waits for the previous one: about
+# 0.3 ms more over the rows of a 533 x 696 image); it changes the mean by float32 rounding of
+# partial sums, far below what matters.
 @numba.njit("f8(f4[::1])", cache=True, nogil=True, fastmath={"reassoc", "nsz"})
 def _sum(values: np.ndarray) -> float:
     """The float32 sum of ``values`` (one image row), as float64."""

@@ -45,8 +45,8 @@ class SegmentationConfig:
         return self.open_px + 2 * self.recover_px + 2 * self.close_px
 
     def __post_init__(self) -> None:
-        if self.smoothing_px not in (1, 3, 5, SMOOTHING_TAPS):
-            raise ValueError(f"smoothing_px must be 1, 3, 5 or {SMOOTHING_TAPS} (odd, at most the compiled filter's taps), got {self.smoothing_px}")
+        if self.smoothing_px not in range(1, SMOOTHING_TAPS + 1, 2):
+            raise ValueError(f"smoothing_px must be odd and at most the compiled filter's {SMOOTHING_TAPS} taps, got {self.smoothing_px}")
         if not self.theta_max >= self.theta0:  # also rejects NaN
             raise ValueError(f"theta_max must be >= theta0 ({self.theta0}), got {self.theta_max}")
         for name in ("open_px", "close_px"):

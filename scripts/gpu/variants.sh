@@ -9,7 +9,7 @@
 # "quick" trains deadlines of 0.1-0.5 s (the task draws 0.15-0.8 s) because the frontend's first usable
 # estimate comes only 0.22 s before the impact, and "mixed" 0.1-0.8 s (the late ones without losing the early).
 # A name must not end with another's "_name" (finish.sh finds a variant's run by that suffix).
-CATCHER=resources/policies/anymal_c_catch_throws  # warm_eager of session 14
+CATCHER=resources/policies/anymal_c_catch_throws  # the shipped catcher: session 15's quick (from session 14's warm_eager)
 EAGER="--cfg rewards.scales.catch_bonus=6 --cfg rewards.scales.throw_approach=2"
 VARIANTS=(
   "quick|1|$CATCHER|$EAGER --cfg throws.time_to_impact_s=[0.1,0.5]"

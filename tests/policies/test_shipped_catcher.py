@@ -30,7 +30,7 @@ def test_catcher_checkpoint_and_onnx_agree(throws_env):
 
 def test_catcher_gets_the_net_to_a_half_metre_sideways_jump_within_a_quarter_second(throws_env):
     # ship_policy.py on 1024 GPU worlds: 94-98 % inside the net's radius 0.25 s after a 0.5 m jump announced
-    # 0.15 s ahead; the tracker it started from needed 0.32-0.34 s.
+    # 0.15 s ahead; the tracker (where its fine-tuning began) needed 0.32-0.34 s.
     env = throws_env
     policy = load_onnx_policy(CATCHER / "policy.onnx", env.get_observations()["policy"].shape[1])
     reset_seeded(env)
