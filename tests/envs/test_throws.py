@@ -83,6 +83,39 @@ def test_throw_targets_stay_in_the_box_and_fixed_in_the_world(env):
         previous = env.phase.clone()
 
 
+def test_a_correction_moves_a_throws_target_once_late_in_the_flight(env):
+    """With correction_probability 1 every throw's target moves once, by at most correction_m sideways
+    (half of it up or down, none in depth), when its time to impact is within correction_at_s."""
+    throws = env.cfg.throws
+    saved = throws.correction_probability
+    throws.correction_probability = 1.0
+    try:
+        first_target, moves = {}, {}
+        previous = env.phase.clone()
+        for _ in range(int(round(4.0 / env.dt))):
+            before = env.target_pos_w.clone()
+            env.step(torch.zeros(env.num_envs, env.num_actions))
+            started = (previous == Phase.WAIT) & (env.phase == Phase.THROW)
+            for i in started.nonzero().flatten().tolist():
+                first_target[i], moves[i] = env.target_pos_w[i].clone(), 0
+            for i in list(first_target):
+                if env.phase[i] == Phase.WAIT:
+                    del first_target[i]
+                    continue
+                if env.phase[i] == Phase.THROW and not started[i] and not torch.equal(env.target_pos_w[i], before[i]):
+                    moves[i] += 1
+                    assert moves[i] == 1, "a target moved twice in one throw"
+                    assert float(env.time_to_impact_s[i]) <= throws.correction_at_s[1] + 1e-6
+                    offset = env.target_pos_w[i] - before[i]
+                    assert abs(float(offset[0])) < 0.03  # near upright: base x is world x
+                    assert abs(float(offset[1])) <= throws.correction_m * 1.05 + 0.02
+                    assert abs(float(offset[2])) <= 0.5 * throws.correction_m * 1.05 + 0.02
+            previous = env.phase.clone()
+        assert sum(moves.values()) >= env.num_envs // 2
+    finally:
+        throws.correction_probability = saved
+
+
 def _numpy_reference(env) -> dict[str, np.ndarray]:
     """The reward terms from the env's raw state, written again in numpy."""
     r = env.cfg.rewards

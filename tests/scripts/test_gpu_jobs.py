@@ -11,7 +11,7 @@ import tarfile
 
 from legged_catch import ROOT_DIR
 
-VARIANTS = ("quick", "mixed")
+VARIANTS = ("quick", "corrected")
 
 
 def _members(path) -> list[str]:
@@ -38,10 +38,11 @@ def test_sweep_then_finish_dry_run_on_the_cpu(tmp_path):
         assert any(n.endswith("/env_cfg.json") for n in names) and any("/events." in n for n in names)
         # the warm start is recorded, so that ship_policy.py counts the shipped catcher's training too
         assert _read(out / f"run_{name}.tgz", "resumed_from.json")["checkpoint"] == "model.pt"
-    quick, mixed = (_read(out / f"run_{name}.tgz", "env_cfg.json") for name in VARIANTS)
-    assert quick["throws"]["time_to_impact_s"] == [0.1, 0.5] and mixed["throws"]["time_to_impact_s"] == [0.1, 0.8]
-    assert quick["rewards"]["scales"]["catch_bonus"] == 6 and mixed["rewards"]["scales"]["throw_approach"] == 2
-    assert {"train_quick.log", "train_mixed.log"} <= {n.removeprefix("./") for n in _members(out / "sweep_logs.tgz")}
+    quick, corrected = (_read(out / f"run_{name}.tgz", "env_cfg.json") for name in VARIANTS)
+    assert quick["throws"]["time_to_impact_s"] == corrected["throws"]["time_to_impact_s"] == [0.1, 0.5]
+    assert quick["throws"]["correction_probability"] == 0.0 and corrected["throws"]["correction_probability"] == 0.5
+    assert quick["rewards"]["scales"]["catch_bonus"] == 6 and corrected["rewards"]["scales"]["throw_approach"] == 2
+    assert {"train_quick.log", "train_corrected.log"} <= {n.removeprefix("./") for n in _members(out / "sweep_logs.tgz")}
 
     finish = subprocess.run(["bash", "scripts/gpu/finish.sh", "5", "12", "cpu", "1"], cwd=ROOT_DIR, env=env,
                             capture_output=True, text=True, timeout=900)

@@ -73,6 +73,12 @@ class AnymalCCatchThrowsCfg(AnymalCCatchCfg):
         wait_s = [0.5, 1.5]             # no ball: back on the stance, camera still
         time_to_impact_s = [0.15, 0.8]  # from the target's draw: the runner latches 0.2-0.4 s before impact
         hold_s = [0.3, 1.0]             # the runner holds a latched point 1 s after the impact
+        # A late correction, as when the frontend refines its estimate in flight: with this probability a
+        # throw's target moves once, when its time to impact falls to a draw from correction_at_s, by up to
+        # correction_m (base-frame y; half of it in z). 0: the target is fixed from the draw to the impact.
+        correction_probability = 0.0
+        correction_at_s = [0.05, 0.3]
+        correction_m = 0.3
 
     class observations(AnymalCCatchCfg.observations):
         policy = ["impact_point_b", "time_to_impact", "projected_gravity", "base_lin_vel", "base_ang_vel",

@@ -82,12 +82,16 @@ class AnymalCCatch(LeggedRobot):
         offset_b = (2.0 * u - 1.0) * self._target_range
         quat = self.sim.qpos[env_ids, 3:7]
         target = self.net_pos_w[env_ids] + quat_rotate(quat, offset_b)
+        self.target_pos_w[env_ids] = self._within_height_band(env_ids, target)
+        self.time_to_impact_s[env_ids] = self.cfg.targets.announced_time_to_impact_s
+
+    def _within_height_band(self, env_ids: torch.Tensor, target_w: torch.Tensor) -> torch.Tensor:
+        """``target_w`` with its height clamped to the spawn height +- ``targets.height_band`` (if set)."""
         band = self.cfg.targets.height_band
         if band is not None:
             spawn_z = self.spawn_net_z_w[env_ids]
-            target[:, 2] = torch.clamp(target[:, 2], spawn_z - band, spawn_z + band)
-        self.target_pos_w[env_ids] = target
-        self.time_to_impact_s[env_ids] = self.cfg.targets.announced_time_to_impact_s
+            target_w[:, 2] = torch.clamp(target_w[:, 2], spawn_z - band, spawn_z + band)
+        return target_w
 
     def set_targets_w(self, env_ids: torch.Tensor, targets_w: torch.Tensor,
                       time_to_impact_s: float | None = None) -> None:

@@ -18,6 +18,7 @@ import torch
 from legged_catch.envs.anymal_c_catch.config import AnymalCCatchThrowsCfg
 from legged_catch.envs.anymal_c_catch.task import AnymalCCatch
 from legged_catch.envs.rewards import reward
+from legged_catch.envs.torch_math import quat_rotate
 
 
 class Phase(IntEnum):
@@ -33,6 +34,10 @@ class AnymalCCatchThrows(AnymalCCatch):
         super()._init_buffers()
         self.phase = torch.full((self.num_envs,), int(Phase.WAIT), dtype=torch.long, device=self.device)
         self.phase_left_s = torch.zeros(self.num_envs, device=self.device)
+        # The time to impact at which this throw's target is corrected (-1: never).
+        self.correction_at_s = torch.full((self.num_envs,), -1.0, device=self.device)
+        c = self.cfg.throws.correction_m
+        self._correction_range = torch.tensor([0.0, c, 0.5 * c], device=self.device)
 
     def _uniform(self, n: int, bounds: list[float]) -> torch.Tensor:
         lo, hi = bounds
@@ -48,6 +53,21 @@ class AnymalCCatchThrows(AnymalCCatch):
         self.sample_targets(env_ids)
         self.phase[env_ids] = int(Phase.THROW)
         self.time_to_impact_s[env_ids] = self._uniform(len(env_ids), self.cfg.throws.time_to_impact_s)
+        probability = self.cfg.throws.correction_probability
+        if probability > 0:  # no draws otherwise: the default task's random stream stays as it was
+            corrected = torch.rand(len(env_ids), device=self.device, generator=self.gen) < probability
+            at_s = self._uniform(len(env_ids), self.cfg.throws.correction_at_s)
+            self.correction_at_s[env_ids] = torch.where(corrected, at_s, torch.full_like(at_s, -1.0))
+
+    def _correct_targets(self) -> None:
+        """Move the targets whose correction is due, once, by a uniform offset in base-frame axes."""
+        due = ((self.phase == Phase.THROW) & (self.time_to_impact_s <= self.correction_at_s)).nonzero().flatten()
+        if len(due) == 0:
+            return
+        u = torch.rand(len(due), 3, device=self.device, generator=self.gen)
+        offset_w = quat_rotate(self.sim.qpos[due, 3:7], (2.0 * u - 1.0) * self._correction_range)
+        self.target_pos_w[due] = self._within_height_band(due, self.target_pos_w[due] + offset_w)
+        self.correction_at_s[due] = -1.0
 
     def _start_hold(self, env_ids: torch.Tensor) -> None:
         self.phase[env_ids] = int(Phase.HOLD)
@@ -64,6 +84,7 @@ class AnymalCCatchThrows(AnymalCCatch):
         self._start_hold(self.impact_now.nonzero(as_tuple=False).flatten())
         self._start_wait(hold_over.nonzero(as_tuple=False).flatten())
         self._start_throw(wait_over.nonzero(as_tuple=False).flatten())
+        self._correct_targets()
         waiting = self.phase == Phase.WAIT
         self.target_pos_w[waiting] = self.net_pos_w[waiting]
 
@@ -71,6 +92,7 @@ class AnymalCCatchThrows(AnymalCCatch):
                       time_to_impact_s: float | None = None) -> None:
         super().set_targets_w(env_ids, targets_w, time_to_impact_s)
         in_flight = bool(torch.isfinite(self.time_to_impact_s[env_ids]).all())
+        self.correction_at_s[env_ids] = -1.0  # a point set by hand stays where it was put
         self.phase[env_ids] = int(Phase.THROW if in_flight else Phase.WAIT)
 
 
