@@ -34,6 +34,7 @@ for pid in "${pids[@]}"; do wait "$pid"; done
 best=$(python scripts/gpu/rank_variants.py "$logs"/finish/reach_*.json | tee "$logs/finish/ranking.txt" | tail -1)
 cat "$logs/finish/ranking.txt"
 [[ -n $best ]] || { echo "finish: no variant could be scored"; exit 1; }
+best=${FINISH_ONLY:-$best}  # FINISH_ONLY=name continues and ships that variant whatever its reach
 flags=""
 for entry in "${VARIANTS[@]}"; do
   IFS='|' read -r name factor init variant_flags <<< "$entry"
