@@ -144,7 +144,8 @@ class Frontend:
         box_point = self._detect(image, t_start, t_end) if self._imager.n_events >= self.config.min_events else None
         T_world_camera, T_world_base = self._poses.at(t_end)
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
-        if self._throw.record(t_end, point_world, T_world_camera):
+        predicted = None if self._trajectory is None else self._trajectory.position(t_end, self.config.gravity_world)
+        if self._throw.record(t_end, point_world, T_world_camera, predicted):
             self._median.reset()
             self._trajectory = None
         detections = self._throw.arrays()  # stacked once per update: the refit and the estimate read it

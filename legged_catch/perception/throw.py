@@ -2,7 +2,9 @@
 
 A throw ends after a few consecutive updates without a ball detection (reference: 5); the next
 detection then starts a new throw, so the RANSAC set and the median filter never mix two
-throws. Until then the last throw's estimate stays valid: the ball leaves the field of view
+throws, unless it lies on the current throw's fitted path: the robot's own lunge can hide the
+ball for tens of milliseconds, and a restart then throws away the detections the estimate needs
+most. Until then the last throw's estimate stays valid: the ball leaves the field of view
 before it reaches the robot.
 """
 
@@ -26,6 +28,10 @@ class ThrowConfig:
     """
 
     reset_after_missed: int = 5
+    # After such a gap a detection within this distance of the current throw's fitted path (at its time)
+    # continues the throw (None: every gap ends it, the reference rule). The closed loop's lunges hid the
+    # ball for 50-100 ms (docs/experiments/closed_loop.md); the path's drift over that is centimetres.
+    resume_within_m: float | None = 0.3
     max_points: int = 50
     # 4: fewer detections first fit a few ms sooner and no better (docs/experiments/perception.md).
     min_points_for_fit: int = 4
@@ -38,6 +44,8 @@ class ThrowConfig:
             raise ValueError(f"min_points_for_fit must be in [2, max_points={self.max_points}] (a parabola needs two points), got {self.min_points_for_fit}")
         if self.median_window < 1:
             raise ValueError(f"median_window must be >= 1, got {self.median_window}")
+        if self.resume_within_m is not None and not self.resume_within_m > 0:
+            raise ValueError(f"resume_within_m must be positive or None, got {self.resume_within_m}")
 
 
 class Detections(NamedTuple):
@@ -64,13 +72,17 @@ class ThrowTrack:
     def __len__(self) -> int:
         return len(self._t_us)
 
-    def record(self, t_us: int, point_world: np.ndarray | None, T_world_camera: np.ndarray) -> bool:
+    def record(self, t_us: int, point_world: np.ndarray | None, T_world_camera: np.ndarray,
+               predicted_world: np.ndarray | None = None) -> bool:
         """Add this update's detection (None = missed) seen from the camera pose ``T_world_camera``
-        (4x4); True when it starts a new throw."""
+        (4x4); True when it starts a new throw. ``predicted_world``: where the current throw's fitted
+        path puts the ball at ``t_us`` (None: no fit yet), for a detection after a gap."""
         if point_world is None:
             self._missed += 1
             return False
-        new_throw = self._missed >= self._config.reset_after_missed or not self._t_us
+        resumes = (predicted_world is not None and self._config.resume_within_m is not None
+                   and float(np.linalg.norm(np.asarray(point_world) - predicted_world)) < self._config.resume_within_m)
+        new_throw = (self._missed >= self._config.reset_after_missed and not resumes) or not self._t_us
         if new_throw:
             self.clear()
         self._missed = 0

@@ -1,11 +1,14 @@
 """End to end: a ball thrown past the robot's camera gives the right impact point."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from legged_catch.perception import Frontend
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.synthetic import simulate_events
+from legged_catch.perception.throw import ThrowConfig
 from tests.perception.reference_runs import GRAVITY, R_WORLD_C0, T_WORLD_BASE, THROWS, feed, test_frontend_config, throw_scene
 
 BALL_P0 = np.array(THROWS["sideways"][0])
@@ -61,3 +64,20 @@ def test_new_throw_resets_detections_and_median(sideways_throw):
     counts = [len(e.detections) for e in second.values()]
     assert min(counts) <= 2, f"detections were not reset: {counts}"
     assert counts[-1] < len(first[max(first)].detections)
+
+
+@pytest.mark.parametrize("resume_within_m", [0.3, None])
+def test_a_ball_hidden_for_80_ms_continues_its_throw_when_it_comes_back_on_the_path(sideways_throw, resume_within_m):
+    """No events at all for 80 ms mid-flight (as the robot's lunge can hide the ball): back on the fitted path, the
+    ball continues the throw and its detections (the reference rule, None, starts a new throw without a fit)."""
+    scene, events = sideways_throw
+    gap = (events.t_us >= 120_000) & (events.t_us < 200_000)
+    hidden = dataclasses.replace(events, x=events.x[~gap], y=events.y[~gap], t_us=events.t_us[~gap], p=events.p[~gap])
+    estimates = feed(Frontend(test_frontend_config(throw=ThrowConfig(resume_within_m=resume_within_m))), scene, hidden)
+    before = len(estimates[120_000].detections)
+    final = estimates[max(estimates)]
+    if resume_within_m is None:
+        assert len(final.detections) < before and final.impact_point_base is None
+    else:
+        assert len(final.detections) > before + 5
+        assert np.linalg.norm(final.impact_point_base - _true_impact()[0]) < 0.15

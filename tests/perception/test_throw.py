@@ -11,7 +11,8 @@ from legged_catch.perception.throw import ThrowConfig, ThrowTrack
 @pytest.mark.parametrize(
     "kwargs, field",
     [({"min_points_for_fit": 1}, "min_points_for_fit"), ({"min_points_for_fit": 60}, "min_points_for_fit"),
-     ({"median_window": 0}, "median_window"), ({"reset_after_missed": 0}, "reset_after_missed")],
+     ({"median_window": 0}, "median_window"), ({"reset_after_missed": 0}, "reset_after_missed"),
+     ({"resume_within_m": 0.0}, "resume_within_m")],
 )
 def test_throw_config_refuses_sizes_that_cannot_work(kwargs, field):
     with pytest.raises(ValueError, match=field):
@@ -25,3 +26,29 @@ def test_a_track_is_ready_for_a_fit_after_min_points_detections(min_points):
         assert not track.ready
         track.record(index * 10_000, np.full(3, float(index)), np.eye(4))
     assert track.ready
+
+
+def _track_with_a_gap(config: ThrowConfig, predicted: np.ndarray | None) -> tuple[ThrowTrack, bool]:
+    """Three detections, then as many misses as end a throw, then one detection at (1, 0, 0)."""
+    track = ThrowTrack(config)
+    for index in range(3):
+        track.record(index * 10_000, np.array([0.1 * index, 0.0, 0.0]), np.eye(4))
+    for index in range(config.reset_after_missed):
+        track.record((3 + index) * 10_000, None, np.eye(4))
+    return track, track.record(100_000, np.array([1.0, 0.0, 0.0]), np.eye(4), predicted)
+
+
+def test_a_detection_on_the_fitted_path_after_a_gap_continues_the_throw():
+    """The robot's lunge hides the ball for a few updates: the throw goes on if the ball is back on its path."""
+    track, new = _track_with_a_gap(ThrowConfig(), predicted=np.array([0.9, 0.1, 0.0]))
+    assert not new and len(track) == 4
+
+
+@pytest.mark.parametrize("config, predicted", [
+    (ThrowConfig(), np.array([0.5, 0.0, 0.0])),  # off the path: another ball
+    (ThrowConfig(), None),  # no fit to compare with
+    (ThrowConfig(resume_within_m=None), np.array([1.0, 0.0, 0.0])),  # the reference rule: every gap ends a throw
+])
+def test_after_a_gap_a_detection_off_the_path_starts_a_new_throw(config, predicted):
+    track, new = _track_with_a_gap(config, predicted)
+    assert new and len(track) == 1
