@@ -61,6 +61,8 @@ class AnymalCCatchThrows(AnymalCCatch):
 
     def _correct_targets(self) -> None:
         """Move the targets whose correction is due, once, by a uniform offset in base-frame axes."""
+        if not self.cfg.throws.correction_probability > 0:
+            return  # none is due: skip the device sync of nonzero()
         due = ((self.phase == Phase.THROW) & (self.time_to_impact_s <= self.correction_at_s)).nonzero().flatten()
         if len(due) == 0:
             return
