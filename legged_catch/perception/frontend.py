@@ -144,14 +144,17 @@ class Frontend:
         box_point = self._detect(image, t_start, t_end) if self._imager.n_events >= self.config.min_events else None
         T_world_camera, T_world_base = self._poses.at(t_end)
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
-        predicted = None if self._trajectory is None else self._trajectory.position(t_end, self.config.gravity_world)
-        if self._throw.record(t_end, point_world, T_world_camera, predicted):
+        if self._throw.record(t_end, point_world, T_world_camera, self._on_published_path):
             self._median.reset()
             self._trajectory = None
         detections = self._throw.arrays()  # stacked once per update: the refit and the estimate read it
         if point_world is not None and self._throw.ready:
             self._refit(detections, T_world_base)
         return self._estimate(t_end, T_world_base, detections)
+
+    def _on_published_path(self, t_us: int) -> np.ndarray | None:
+        """Where the published trajectory puts the ball at ``t_us`` (None: none published)."""
+        return None if self._trajectory is None else self._trajectory.position(t_us, self.config.gravity_world)
 
     def _camera_angle(self, t_us: np.ndarray) -> np.ndarray:
         """The camera's cumulative rotation (N, 3) at ``t_us``, from the gyro; zero without compensation."""

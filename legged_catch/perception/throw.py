@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -73,16 +73,15 @@ class ThrowTrack:
         return len(self._t_us)
 
     def record(self, t_us: int, point_world: np.ndarray | None, T_world_camera: np.ndarray,
-               predicted_world: np.ndarray | None = None) -> bool:
+               predict: Callable[[int], np.ndarray | None] | None = None) -> bool:
         """Add this update's detection (None = missed) seen from the camera pose ``T_world_camera``
-        (4x4); True when it starts a new throw. ``predicted_world``: where the current throw's fitted
-        path puts the ball at ``t_us`` (None: no fit yet), for a detection after a gap."""
+        (4x4); True when it starts a new throw. ``predict(t_us)``: where the current throw's fitted
+        path puts the ball (None: no fit yet); asked only for a detection after a gap."""
         if point_world is None:
             self._missed += 1
             return False
-        resumes = (predicted_world is not None and self._config.resume_within_m is not None
-                   and float(np.linalg.norm(np.asarray(point_world) - predicted_world)) < self._config.resume_within_m)
-        new_throw = (self._missed >= self._config.reset_after_missed and not resumes) or not self._t_us
+        new_throw = not self._t_us or (self._missed >= self._config.reset_after_missed
+                                       and not self._on_path(t_us, point_world, predict))
         if new_throw:
             self.clear()
         self._missed = 0
@@ -92,6 +91,13 @@ class ThrowTrack:
         self._rotations.append(pose[:3, :3])
         self._camera_positions.append(pose[:3, 3])
         return new_throw
+
+    def _on_path(self, t_us: int, point_world: np.ndarray, predict: Callable[[int], np.ndarray | None] | None) -> bool:
+        """Whether a detection after a gap lies within ``resume_within_m`` of the fitted path."""
+        if predict is None or self._config.resume_within_m is None:
+            return False
+        predicted = predict(t_us)
+        return predicted is not None and float(np.linalg.norm(np.asarray(point_world) - predicted)) < self._config.resume_within_m
 
     @property
     def ready(self) -> bool:

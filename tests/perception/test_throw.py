@@ -35,7 +35,7 @@ def _track_with_a_gap(config: ThrowConfig, predicted: np.ndarray | None) -> tupl
         track.record(index * 10_000, np.array([0.1 * index, 0.0, 0.0]), np.eye(4))
     for index in range(config.reset_after_missed):
         track.record((3 + index) * 10_000, None, np.eye(4))
-    return track, track.record(100_000, np.array([1.0, 0.0, 0.0]), np.eye(4), predicted)
+    return track, track.record(100_000, np.array([1.0, 0.0, 0.0]), np.eye(4), lambda t_us: predicted)
 
 
 def test_a_detection_on_the_fitted_path_after_a_gap_continues_the_throw():
@@ -52,3 +52,13 @@ def test_a_detection_on_the_fitted_path_after_a_gap_continues_the_throw():
 def test_after_a_gap_a_detection_off_the_path_starts_a_new_throw(config, predicted):
     track, new = _track_with_a_gap(config, predicted)
     assert new and len(track) == 1
+
+
+def test_the_fitted_path_is_asked_only_for_a_detection_after_a_gap():
+    """The prediction costs a trajectory evaluation: updates without a gap never ask for it."""
+    asked = []
+    track = ThrowTrack(ThrowConfig())
+    for index in range(4):
+        track.record(index * 10_000, np.array([0.1 * index, 0.0, 0.0]), np.eye(4), lambda t_us: asked.append(t_us))
+    track.record(40_000, None, np.eye(4), lambda t_us: asked.append(t_us))
+    assert asked == [] and len(track) == 4
