@@ -30,6 +30,8 @@ from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.noise import NoiseFilterConfig
+from legged_catch.perception.frontend import FrontendConfig
+from legged_catch.perception.segmentation import SegmentationConfig
 from legged_catch.perception.throw import ThrowConfig
 from legged_catch.perception.trajectory import RansacConfig
 
@@ -75,6 +77,10 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--noise-filter-support", type=int, default=NoiseFilterConfig.min_support, help="drop events with fewer events in their 8 neighbouring pixels (0: off; perception/noise.py)")
     gates.add_argument("--min-points-for-fit", type=int, default=ThrowConfig.min_points_for_fit, help="detections of a throw before the first trajectory fit")
     gates.add_argument("--median-window", type=int, default=ThrowConfig.median_window, help="published impacts the median runs over")
+    gates.add_argument("--theta0", type=float, default=SegmentationConfig.theta0, help="moving-pixel threshold on rho at rest (perception/segmentation.py)")
+    gates.add_argument("--open-px", type=int, default=SegmentationConfig.open_px, help="opening kernel of the moving mask, pixels")
+    gates.add_argument("--acquisition-open-px", type=int, default=0, help="opening kernel of the mask until a throw is established, pixels (0: the mask's own; FrontendConfig.acquisition_segmentation)")
+    gates.add_argument("--acquisition-detections", type=int, default=FrontendConfig.acquisition_detections, help="detections that establish a throw")
     gates.add_argument("--min-size-px", type=float, default=DepthConfig.min_size_px, help="smallest ball box (pixels at the reference focal length)")
     parser.add_argument("--lead-speed-min", type=float, default=10.0, help="report the lead of the first usable estimate over throws at least this fast, m/s")
     parser.add_argument("--save", type=Path, default=None, help="also write the simulated recordings here (replay them later with --data)")
@@ -187,6 +193,14 @@ def main() -> None:
         throw = ThrowConfig(min_points_for_fit=args.min_points_for_fit, median_window=args.median_window)
     except ValueError as error:
         raise SystemExit(f"--min-points-for-fit / --median-window: {error}") from None
+    if args.acquisition_detections < 1 or args.acquisition_open_px < 0:
+        raise SystemExit(f"--acquisition-detections must be >= 1 and --acquisition-open-px >= 0, got {args.acquisition_detections}, {args.acquisition_open_px}")
+    try:
+        segmentation = SegmentationConfig(theta0=args.theta0, open_px=args.open_px)
+        acquisition = {"acquisition_segmentation": replace(segmentation, open_px=args.acquisition_open_px) if args.acquisition_open_px > 0 else None,
+                       "acquisition_detections": args.acquisition_detections}
+    except ValueError as error:
+        raise SystemExit(f"--theta0 / --open-px / --acquisition-open-px: {error}") from None
     source = stored_recordings(args.data, cells) if args.data else simulated_recordings(cells, args.throws_per_cell, args.seed, simulation_config(args), args.speed_min, args.save)
     total = None if args.data else len(cells) * args.throws_per_cell
     per_cell: list[list[ReplayResult]] = [[] for _ in cells]
@@ -197,7 +211,7 @@ def main() -> None:
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
         frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px,
-                                noise_filter, throw)
+                                noise_filter, throw, segmentation, **acquisition)
         result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:
@@ -252,7 +266,8 @@ def main() -> None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         payload = {"cells": [{**vars(c), **s} for c, s in zip(cells, summaries)], "overall": overall, "throws": rows, "rate_hz": args.rate_hz, "ego_motion_scale": args.ego_motion_scale, "seed": args.seed, "refit": args.refit,
                    "size_estimator": args.size_estimator, "sigma_z2": args.sigma_z2, "centre": args.centre, "gravity_fit": vars(ballistic),
-                   "throw": vars(throw)}
+                   "throw": vars(throw), "segmentation": vars(segmentation),
+                   "acquisition_detections": args.acquisition_detections, "acquisition_open_px": args.acquisition_open_px}
         args.json.write_text(json.dumps(payload, indent=1))
         print(f"wrote {args.json}")
 

@@ -40,6 +40,14 @@ class FrontendConfig:
     motion_compensation: bool = True
     gravity_world: tuple[float, float, float] = GRAVITY_WORLD_M_S2
     segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
+    # Optional: until a throw holds ``acquisition_detections`` detections (and between throws) the mask is
+    # cleaned with ``acquisition_segmentation`` instead. Just after the release a looming ball moves 1-2 px
+    # per 10 ms and its newest events form a crescent that the 3 px opening removes, so it is often found
+    # tens of ms late; ``SegmentationConfig(open_px=2)`` finds it sooner. Off (None) by default: on the
+    # simulated throws it gave earlier and better estimates, on the synthetic test throws worse early fits
+    # (docs/experiments/perception.md, session 17).
+    acquisition_segmentation: SegmentationConfig | None = None
+    acquisition_detections: int = 12
     flow: FlowConfig = field(default_factory=FlowConfig)
     clustering: ClusteringConfig = field(default_factory=ClusteringConfig)
     depth: DepthConfig = field(default_factory=DepthConfig)
@@ -61,6 +69,8 @@ class FrontendConfig:
             raise ValueError(f"ball_diameter must be positive (metres), got {self.ball_diameter}")
         if self.window_us <= 0:
             raise ValueError(f"window_us must be positive, got {self.window_us}")
+        if self.acquisition_detections < 1:
+            raise ValueError(f"acquisition_detections must be >= 1, got {self.acquisition_detections}")
         if self.thresholds_at_focal_px is not None and not self.thresholds_at_focal_px > 0:
             raise ValueError(f"thresholds_at_focal_px must be positive or None, got {self.thresholds_at_focal_px}")
 
@@ -105,6 +115,7 @@ class Frontend:
         self._previous_image: TimestampImage | None = None
         self._last_update_us: int | None = None
         self._trajectory: Trajectory | None = None
+        self._impact_t_us: int | None = None  # when the published trajectory meets the catching plane
         self.last_boxes: list[ObjectBox] = []  # for inspection and plots
         self.last_rejection: str | None = None  # why the latest fit was not published (None: it was)
 
@@ -128,7 +139,7 @@ class Frontend:
         """Forget the current throw (its detections, trajectory and median filter)."""
         self._throw.clear()
         self._median.reset()
-        self._trajectory = None
+        self._trajectory = self._impact_t_us = None
 
     def update(self, t_us) -> Estimate:
         """Process the window ending at ``t_us`` and return the current estimate."""
@@ -146,7 +157,7 @@ class Frontend:
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
         if self._throw.record(t_end, point_world, T_world_camera, self._on_published_path):
             self._median.reset()
-            self._trajectory = None
+            self._trajectory = self._impact_t_us = None
         detections = self._throw.arrays()  # stacked once per update: the refit and the estimate read it
         if point_world is not None and self._throw.ready:
             self._refit(detections, T_world_base)
@@ -164,7 +175,7 @@ class Frontend:
         """Ball centre in the camera frame at ``t_end``, or None."""
         config = self.config
         gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
-        foreground = moving_mask(image, gyro, config.segmentation)
+        foreground = moving_mask(image, gyro, self._segmentation(t_end))
         # Flow compares two images of one frame; after a re-anchoring (rare) there is none.
         same_frame = self._previous_image is not None and self._previous_image.frame_id == image.frame_id
         previous = self._previous_image.normalised_t if same_frame else image.normalised_t
@@ -178,6 +189,16 @@ class Frontend:
         if not self.last_boxes:
             return None
         return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, self._depth)
+
+    def _segmentation(self, t_us: int) -> SegmentationConfig:
+        """The mask's settings for the update at ``t_us``: the acquisition's until the throw is
+        established (enough detections, and the ball still seen or its published path not yet at the
+        catching plane: a ball hidden mid-flight comes back as part of its throw)."""
+        config = self.config
+        in_flight = not self._throw.ended or (self._impact_t_us is not None and t_us < self._impact_t_us)
+        if config.acquisition_segmentation is None or (len(self._throw) >= config.acquisition_detections and in_flight):
+            return config.segmentation
+        return config.acquisition_segmentation
 
     def _refit(self, detections: Detections, T_world_base: np.ndarray) -> None:
         """Fit the throw's detections; publish the fit and its impact only when plausible."""
@@ -195,6 +216,7 @@ class Frontend:
         self.last_rejection = rejection_reason(t[inliers], impact_base, impact_after_t0_s, self.config.acceptance, sigma)
         if self.last_rejection is None:
             self._trajectory = trajectory
+            self._impact_t_us = trajectory.t0_us + int(impact_after_t0_s * 1e6)
             self._median.push(impact_base)
 
     def _gravity_refit(self, trajectory: Trajectory, detections: Detections, inliers: np.ndarray) -> tuple[Trajectory, np.ndarray | None]:

@@ -16,6 +16,7 @@ from legged_catch.perception.camera import CameraModel
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.frontend import Frontend, FrontendConfig
 from legged_catch.perception.noise import NoiseFilterConfig
+from legged_catch.perception.segmentation import SegmentationConfig
 from legged_catch.perception.throw import ThrowConfig
 from legged_catch.perception.trajectory import RansacConfig
 
@@ -24,12 +25,15 @@ def frontend_for(recording: Any, refit: str = "euclidean", size_estimator: str =
                  sigma_z2: float = RansacConfig.sigma_z2, ballistic: BallisticFitConfig = BallisticFitConfig(),
                  centre: str = DepthConfig.centre, acceptance: AcceptanceConfig = AcceptanceConfig(),
                  min_size_px: float = DepthConfig.min_size_px,
-                 noise_filter: NoiseFilterConfig = NoiseFilterConfig(), throw: ThrowConfig = ThrowConfig()) -> Frontend:
-    """A fresh frontend with the recording's camera and ball and the given settings (defaults: ours)."""
+                 noise_filter: NoiseFilterConfig = NoiseFilterConfig(), throw: ThrowConfig = ThrowConfig(),
+                 segmentation: SegmentationConfig = SegmentationConfig(), **frontend_settings: Any) -> Frontend:
+    """A fresh frontend with the recording's camera and ball and the given settings (defaults: ours);
+    ``frontend_settings``: other FrontendConfig fields by name."""
     width, height = (int(v) for v in recording.camera_size)
     camera = CameraModel(width, height, *(float(v) for v in recording.camera_intrinsics),
                          dist=tuple(float(v) for v in recording.camera_distortion))
     return Frontend(FrontendConfig(camera=camera, ball_diameter=float(recording.ball_diameter),
                                    depth=DepthConfig(size_estimator=size_estimator, centre=centre, min_size_px=min_size_px),
                                    ransac=RansacConfig(refit_metric=refit, sigma_z2=sigma_z2), ballistic=ballistic, acceptance=acceptance,
-                                   noise_filter=noise_filter, throw=throw))
+                                   noise_filter=noise_filter, throw=throw, segmentation=segmentation,
+                                   **frontend_settings))

@@ -100,6 +100,12 @@ class ThrowTrack:
         return predicted is not None and float(np.linalg.norm(np.asarray(point_world) - predicted)) < self._config.resume_within_m
 
     @property
+    def ended(self) -> bool:
+        """The ball has been missed long enough that a detection now starts a new throw unless it lies
+        on the current one's path."""
+        return self._missed >= self._config.reset_after_missed
+
+    @property
     def ready(self) -> bool:
         """Enough detections for a trajectory fit."""
         return len(self) >= self._config.min_points_for_fit

@@ -7,6 +7,7 @@ import pytest
 
 from legged_catch.perception import Frontend
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
+from legged_catch.perception.segmentation import SegmentationConfig
 from legged_catch.perception.synthetic import simulate_events
 from legged_catch.perception.throw import ThrowConfig
 from tests.perception.reference_runs import GRAVITY, R_WORLD_C0, T_WORLD_BASE, THROWS, feed, test_frontend_config, throw_scene
@@ -81,3 +82,26 @@ def test_a_ball_hidden_for_80_ms_continues_its_throw_when_it_comes_back_on_the_p
     else:
         assert len(final.detections) > before + 5
         assert np.linalg.norm(final.impact_point_base - _true_impact()[0]) < 0.15
+
+
+def _first_detection_us(estimates: dict) -> int | None:
+    return next((t for t, e in sorted(estimates.items()) if len(e.detections)), None)
+
+
+def test_acquisition_segmentation_is_used_until_the_throw_is_established(sideways_throw):
+    """A mask that finds nothing while acquiring keeps every throw from starting; the default mask as the
+    acquisition's changes nothing; the finer opening finds the ball no later than the default."""
+    scene, events = sideways_throw
+    plain = feed(Frontend(test_frontend_config()), scene, events)
+    blind = feed(Frontend(test_frontend_config(acquisition_segmentation=SegmentationConfig(theta0=2.0, theta_max=2.0))), scene, events)
+    assert all(len(e.detections) == 0 for e in blind.values())
+    same = feed(Frontend(test_frontend_config(acquisition_segmentation=SegmentationConfig())), scene, events)
+    assert all(np.array_equal(same[t].detections, plain[t].detections) for t in plain)
+    finer = feed(Frontend(test_frontend_config(acquisition_segmentation=SegmentationConfig(open_px=2), acquisition_detections=4)), scene, events)
+    assert _first_detection_us(finer) <= _first_detection_us(plain)
+    assert len(finer[max(finer)].detections) > 10 and finer[max(finer)].impact_point_base is not None
+
+
+def test_acquisition_detections_must_be_positive():
+    with pytest.raises(ValueError, match="acquisition_detections"):
+        test_frontend_config(acquisition_detections=0)
