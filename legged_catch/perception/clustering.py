@@ -113,33 +113,35 @@ def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarr
     if n_labels <= 1:
         return None
     keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
-    label_to_component = np.full(n_labels, -1, dtype=np.int64)
-    label_to_component[keep] = np.arange(keep.size)
     flow_u, flow_v, rho = (np.asarray(a, dtype=np.float32) for a in (flow_u, flow_v, foreground.rho))
     if not flow_u.shape == flow_v.shape == rho.shape == labels.shape:
         raise ValueError(f"flow and rho must cover the foreground's mask {labels.shape}, got {flow_u.shape}, {flow_v.shape}, {rho.shape}")
     x0, y0 = foreground.origin  # the mask's box in the image
-    sums = np.zeros((keep.size, 4))
-    n_pixels = int(stats[keep, cv2.CC_STAT_AREA].sum())
-    pixel_xy, pixel_component = np.empty((n_pixels, 2), np.float32), np.empty(n_pixels, np.int64)
-    _gather_components(labels, label_to_component, flow_u, flow_v, rho, x0, y0, sums, pixel_xy, pixel_component)
-    sizes = sums[:, 0]
-    left_top = stats[keep, :2] + (x0, y0)
-    rects = np.hstack([left_top, left_top + stats[keep, 2:4]]).astype(float)
-    return Components(
-        rects=rects, flows=sums[:, 1:3] / sizes[:, None], rhos=sums[:, 3] / sizes,
-        sizes=sizes, pixel_xy=pixel_xy, pixel_component=pixel_component,
-    )
+    return Components(*_gather_components(labels, stats, keep, flow_u, flow_v, rho, x0, y0))
 
 
 # Compiled (or loaded from numba's cache) at import: in numpy this was about 20 calls (nonzero
-# pixels, label lookups, one bincount per mean), more than the pixels' work.
-@numba.njit("void(i4[:, :], i8[::1], f4[:, :], f4[:, :], f4[:, :], i8, i8, f8[:, ::1], f4[:, ::1], i8[::1])", cache=True, nogil=True)
-def _gather_components(labels: np.ndarray, label_to_component: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, rho: np.ndarray,
-                       x0: int, y0: int, sums: np.ndarray, pixel_xy: np.ndarray, pixel_component: np.ndarray) -> None:
-    """One raster pass over the labels: each kept pixel's image coordinates (offset by x0, y0) and
-    component, and per component its pixel count and the sums of flow u, v and rho (float64,
-    added in raster order as np.bincount adds them)."""
+# pixels, label lookups, one bincount per mean, the rects stacked), more than the pixels' work.
+@numba.njit("Tuple((f8[:, ::1], f8[:, ::1], f8[::1], f8[::1], f4[:, ::1], i8[::1]))(i4[:, :], i4[:, :], i8[:], f4[:, :], f4[:, :], f4[:, :], i8, i8)",
+            cache=True, nogil=True)
+def _gather_components(labels: np.ndarray, stats: np.ndarray, keep: np.ndarray, flow_u: np.ndarray, flow_v: np.ndarray, rho: np.ndarray,
+                       x0: int, y0: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The fields of :class:`Components` for the labels ``keep`` (in that order; ``stats`` as
+    OpenCV's labelling gives them) from one raster pass over the labels: each kept pixel's image
+    coordinates (offset by x0, y0) and component, per component its rect, its pixel count and
+    its mean flow u, v and rho (float64 sums added in raster order, as np.bincount adds them)."""
+    k = keep.size
+    label_to_component = np.full(stats.shape[0], -1, np.int64)
+    rects, n_pixels = np.empty((k, 4)), 0
+    for component in range(k):
+        label = keep[component]
+        label_to_component[label] = component
+        left, top = stats[label, 0] + x0, stats[label, 1] + y0
+        rects[component, 0], rects[component, 1] = left, top
+        rects[component, 2], rects[component, 3] = left + stats[label, 2], top + stats[label, 3]
+        n_pixels += stats[label, 4]
+    sums = np.zeros((k, 4))
+    pixel_xy, pixel_component = np.empty((n_pixels, 2), np.float32), np.empty(n_pixels, np.int64)
     written = 0
     for r in range(labels.shape[0]):
         for c in range(labels.shape[1]):
@@ -153,6 +155,11 @@ def _gather_components(labels: np.ndarray, label_to_component: np.ndarray, flow_
             pixel_xy[written, 0], pixel_xy[written, 1] = c + x0, r + y0
             pixel_component[written] = component
             written += 1
+    sizes, flows, rhos = sums[:, 0].copy(), np.empty((k, 2)), np.empty(k)
+    for component in range(k):
+        flows[component, 0], flows[component, 1] = sums[component, 1] / sizes[component], sums[component, 2] / sizes[component]
+        rhos[component] = sums[component, 3] / sizes[component]
+    return rects, flows, rhos, sizes, pixel_xy, pixel_component
 
 
 def cluster_components(components: Components, config: ClusteringConfig) -> np.ndarray:

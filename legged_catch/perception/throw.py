@@ -10,7 +10,6 @@ before it reaches the robot.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
@@ -59,18 +58,24 @@ class Detections(NamedTuple):
 
 
 class ThrowTrack:
-    """Detections (time, world point, camera pose) of one throw."""
+    """Detections (time, world point, camera pose) of one throw, the latest ``max_points``.
+
+    Kept in arrays of twice that length, appended at the end and moved to the front of new
+    arrays when full, so that :meth:`arrays` (every update) hands out views instead of stacking
+    a deque per field (4 copies, 0.03-0.09 ms). No entry of a view is written again."""
 
     def __init__(self, config: ThrowConfig) -> None:
         self._config = config
-        self._t_us: deque[int] = deque(maxlen=config.max_points)
-        self._points: deque[np.ndarray] = deque(maxlen=config.max_points)
-        self._rotations: deque[np.ndarray] = deque(maxlen=config.max_points)
-        self._camera_positions: deque[np.ndarray] = deque(maxlen=config.max_points)
         self._missed = 0
+        self._start = self._stop = 0  # the current throw's entries
+        self._storage = self._new_storage()
+
+    def _new_storage(self) -> Detections:
+        capacity = 2 * self._config.max_points
+        return Detections(np.zeros(capacity, dtype=np.int64), np.zeros((capacity, 3)), np.zeros((capacity, 3, 3)), np.zeros((capacity, 3)))
 
     def __len__(self) -> int:
-        return len(self._t_us)
+        return self._stop - self._start
 
     def record(self, t_us: int, point_world: np.ndarray | None, T_world_camera: np.ndarray,
                predict: Callable[[int], np.ndarray | None] | None = None) -> bool:
@@ -80,17 +85,26 @@ class ThrowTrack:
         if point_world is None:
             self._missed += 1
             return False
-        new_throw = not self._t_us or (self._missed >= self._config.reset_after_missed
-                                       and not self._on_path(t_us, point_world, predict))
+        new_throw = not len(self) or (self._missed >= self._config.reset_after_missed
+                                      and not self._on_path(t_us, point_world, predict))
         if new_throw:
             self.clear()
         self._missed = 0
-        self._t_us.append(int(t_us))
-        self._points.append(np.asarray(point_world, dtype=float))
-        pose = np.asarray(T_world_camera, dtype=float)
-        self._rotations.append(pose[:3, :3])
-        self._camera_positions.append(pose[:3, 3])
+        self._append(int(t_us), point_world, np.asarray(T_world_camera, dtype=float))
         return new_throw
+
+    def _append(self, t_us: int, point_world: np.ndarray, pose: np.ndarray) -> None:
+        """Write one detection after the current ones (moving them into new arrays when full)."""
+        if self._stop == self._storage.t_us.size:
+            kept = slice(self._start, self._stop)
+            old, self._storage = self._storage, self._new_storage()
+            for new_field, old_field in zip(self._storage, old):
+                new_field[: self._stop - self._start] = old_field[kept]
+            self._start, self._stop = 0, self._stop - self._start
+        t, points, rotations, positions = self._storage
+        t[self._stop], points[self._stop], rotations[self._stop], positions[self._stop] = t_us, point_world, pose[:3, :3], pose[:3, 3]
+        self._stop += 1
+        self._start = max(self._start, self._stop - self._config.max_points)
 
     def _on_path(self, t_us: int, point_world: np.ndarray, predict: Callable[[int], np.ndarray | None] | None) -> bool:
         """Whether a detection after a gap lies within ``resume_within_m`` of the fitted path."""
@@ -105,14 +119,12 @@ class ThrowTrack:
         return len(self) >= self._config.min_points_for_fit
 
     def arrays(self) -> Detections:
-        """The detections as arrays."""
-        if not self._t_us:
-            return Detections(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
-        return Detections(np.asarray(self._t_us, dtype=np.int64), np.array(self._points), np.array(self._rotations), np.array(self._camera_positions))
+        """The detections as arrays: views of the track's storage, which it never writes again
+        (read them, do not write to them)."""
+        kept = slice(self._start, self._stop)
+        return Detections(*(field[kept] for field in self._storage))
 
     def clear(self) -> None:
-        self._t_us.clear()
-        self._points.clear()
-        self._rotations.clear()
-        self._camera_positions.clear()
+        self._storage = self._new_storage()  # the views handed out keep the old arrays
+        self._start = self._stop = 0
         self._missed = 0
