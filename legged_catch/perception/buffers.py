@@ -81,7 +81,7 @@ class ImuBuffer:
             return np.zeros(3)
         first, stop = np.searchsorted(self._t, (t_start_us, t_end_us), side="right")  # times are sorted
         if stop > first:
-            return self._gyro[first:stop].mean(axis=0)
+            return self._gyro[first:stop].sum(axis=0) / (stop - first)  # np.mean's sum and division, without its wrapper
         nearest = int(np.argmin(np.abs(self._t - t_end_us)))
         return self._gyro[nearest].copy()
 
@@ -96,10 +96,12 @@ class ImuBuffer:
         angle = np.empty((t.size, 3))
         for k in range(3):
             angle[:, k] = np.interp(t, samples, self._angle_by_axis[k])
-        before, after = t < samples[0], t > samples[-1]
-        if before.any():
+        # Outside the samples (rare): the masks only then (two calls fewer per query otherwise).
+        if t.size and t.min() < samples[0]:
+            before = t < samples[0]
             angle[before] += (t[before] - samples[0])[:, None] * 1e-6 * self._gyro[0]
-        if after.any():
+        if t.size and t.max() > samples[-1]:
+            after = t > samples[-1]
             angle[after] += (t[after] - samples[-1])[:, None] * 1e-6 * self._gyro[-1]
         return angle
 

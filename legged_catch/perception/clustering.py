@@ -199,7 +199,8 @@ def graph_components(adjacent: np.ndarray) -> np.ndarray:
 
 def _box(components: Components, members: np.ndarray) -> ObjectBox:
     """Rotated rect and mean motion of the components flagged in ``members``."""
-    points = components.pixel_xy[members[components.pixel_component]]
+    # All components in one cluster (the ball alone, most updates): no boolean gather of every pixel.
+    points = components.pixel_xy if members.all() else components.pixel_xy[members[components.pixel_component]]
     hull = cv2.convexHull(points).reshape(-1, 2)
     (cu, cv), (w, h), angle = cv2.minAreaRect(hull)  # the points' rect: it is found on their hull
     weights = components.sizes[members]

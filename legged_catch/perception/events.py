@@ -97,7 +97,7 @@ def _signed_polarity(p: np.ndarray) -> np.ndarray:
     if p.dtype != bool and p.size:
         low, high = p.min(), p.max()
         binary = low >= 0 and high <= 1
-        signed = low >= -1 and high <= 1 and (binary or not np.any(p == 0))
+        signed = low >= -1 and high <= 1 and (binary or np.count_nonzero(p) == p.size)  # no zeros; no boolean temporary
         if not (binary or signed) or (p.dtype.kind == "f" and not np.all(np.abs(p) == np.round(np.abs(p)))):
             raise EventInputError(f"polarity must be in {{0, 1}} or {{-1, 1}}, got values in [{low}, {high}]")
     positive = np.greater(p, 0).view(np.int8)  # 0 / 1; 2 x - 1 in int8 (np.where is 30x slower here)

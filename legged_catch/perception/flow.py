@@ -41,17 +41,38 @@ class FlowConfig:
 
 
 def foreground_box(mask: np.ndarray, roi_std: float) -> tuple[int, int, int, int] | None:
-    """(x0, y0, x1, y1), end exclusive, of mean +- ``roi_std`` std of the mask pixels, or None if empty.
-    From the mask's moments (one OpenCV call; the pixel list and its mean and std cost 4x more)."""
-    moments = cv2.moments(mask, binaryImage=True)
-    count = moments["m00"]
-    if count == 0:
-        return None
-    centre = np.array([moments["m10"], moments["m01"]]) / count
-    spread = np.sqrt(np.array([moments["mu20"], moments["mu02"]]) / count)
-    low = np.maximum(0, np.floor(centre - roi_std * spread)).astype(int)
-    high = np.minimum([mask.shape[1], mask.shape[0]], np.ceil(centre + roi_std * spread).astype(int) + 1)
-    return int(low[0]), int(low[1]), int(high[0]), int(high[1])
+    """(x0, y0, x1, y1), end exclusive, of mean +- ``roi_std`` std of the (uint8) mask pixels, or None if empty.
+    From the mask's moments (compiled: ``cv2.moments`` and the arithmetic on its dict cost
+    about 0.05 ms per update, the pixels' work a few microseconds)."""
+    found, x0, y0, x1, y1 = _moment_box(mask, roi_std)
+    return (x0, y0, x1, y1) if found else None
+
+
+@numba.njit("UniTuple(i8, 5)(u1[:, :], f8)", cache=True, nogil=True)
+def _moment_box(mask: np.ndarray, roi_std: float) -> tuple[int, int, int, int, int]:
+    """(1, x0, y0, x1, y1) of :func:`foreground_box` ((0, ...) for an empty mask). The raw
+    moments are integers (exact); the central ones are taken as ``cv2.moments`` takes them
+    (m20 - m10 * (m10 * (1 / m00))), so the box is the one of OpenCV's moments."""
+    height, width = mask.shape
+    m00 = m10 = m01 = m20 = m02 = 0
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c]:
+                m00 += 1
+                m10 += c
+                m01 += r
+                m20 += c * c
+                m02 += r * r
+    if m00 == 0:
+        return 0, 0, 0, 0, 0
+    count = float(m00)
+    inverse = 1.0 / count
+    mu20, mu02 = m20 - m10 * (m10 * inverse), m02 - m01 * (m01 * inverse)
+    centre_x, centre_y = m10 / count, m01 / count
+    spread_x, spread_y = np.sqrt(mu20 / count), np.sqrt(mu02 / count)
+    x0, y0 = max(0.0, np.floor(centre_x - roi_std * spread_x)), max(0.0, np.floor(centre_y - roi_std * spread_y))
+    x1, y1 = min(width, int(np.ceil(centre_x + roi_std * spread_x)) + 1), min(height, int(np.ceil(centre_y + roi_std * spread_y)) + 1)
+    return 1, int(x0), int(y0), x1, y1
 
 
 def _box(image: np.ndarray, size: int) -> np.ndarray:

@@ -12,6 +12,7 @@ a sliver of the ball's newest pixels passes, which the smoothing and the opening
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
@@ -56,7 +57,8 @@ class SegmentationConfig:
 
 def rho_threshold(config: SegmentationConfig, gyro_rad_s: np.ndarray) -> float:
     """theta0 + theta1 * |w| for the buffer's mean angular rate, at most ``theta_max``."""
-    return min(config.theta0 + config.theta1 * float(np.linalg.norm(gyro_rad_s)), config.theta_max)
+    gyro = np.asarray(gyro_rad_s, dtype=float).ravel()
+    return min(config.theta0 + config.theta1 * math.sqrt(gyro.dot(gyro)), config.theta_max)  # np.linalg.norm's sum, without its checks
 
 
 @dataclass(frozen=True)

@@ -141,7 +141,9 @@ class TimestampImager:
         self._canvas_height = camera.height + 2 * self.pad_px
         # The anchor's rectified image: the camera's pinhole, padded on every side.
         self.canvas_camera = CameraModel(self._canvas_width, self._canvas_height, camera.fx, camera.fy, camera.cx + self.pad_px, camera.cy + self.pad_px)
-        self._canvas_K_inverse = np.linalg.inv(self.canvas_camera.K)
+        # K built once (CameraModel.K makes a new array per call; two per update here)
+        self._K, self._canvas_K = camera.K, self.canvas_camera.K
+        self._canvas_K_inverse = np.linalg.inv(self._canvas_K)
         n_canvas = self._canvas_width * self._canvas_height
         self._bearings = np.ascontiguousarray(camera.normalised_lookup)  # undistorted normalised x, y per sensor pixel
         # float32 sums are exact for the counts; the times are seconds since the anchor, whose age
@@ -210,7 +212,7 @@ class TimestampImager:
         occupied = self._n_occupied
         mean_of_image = total / occupied if occupied else 0.0
         # A ray of the anchor is R(turned) times itself in the end camera.
-        to_camera = self.camera.K @ rotation_matrix(turned).T @ self._canvas_K_inverse
+        to_camera = self._K @ rotation_matrix(turned).T @ self._canvas_K_inverse
         return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us, box)
 
     def _occupied_box(self) -> tuple[int, int, int, int]:
@@ -226,7 +228,7 @@ class TimestampImager:
 
         A ray seen at time b is R(angle_b - angle_anchor) times itself in the anchor camera; an
         event dt from the batch's mid time is first turned by rate * dt (first order)."""
-        h = (self.canvas_camera.K @ rotation_matrix(batch.angle - self._anchor_angle)).astype(np.float32)
+        h = (self._canvas_K @ rotation_matrix(batch.angle - self._anchor_angle)).astype(np.float32)
         n = batch.t_us.size
         batch.canvas_pixel, batch.seconds = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.float32)
         x0, y0, x1, y1, newly_occupied = project_and_add(

@@ -79,6 +79,31 @@ def test_foreground_box_of_empty_mask_is_none():
     assert foreground_box(np.zeros((10, 10), np.uint8), 2.5) is None
 
 
+def _box_from_opencv_moments(mask: np.ndarray, roi_std: float) -> tuple[int, int, int, int] | None:
+    """The reference the compiled box replaced: mean +- roi_std std from cv2.moments."""
+    moments = cv2.moments(mask, binaryImage=True)
+    count = moments["m00"]
+    if count == 0:
+        return None
+    centre = np.array([moments["m10"], moments["m01"]]) / count
+    spread = np.sqrt(np.array([moments["mu20"], moments["mu02"]]) / count)
+    low = np.maximum(0, np.floor(centre - roi_std * spread)).astype(int)
+    high = np.minimum([mask.shape[1], mask.shape[0]], np.ceil(centre + roi_std * spread).astype(int) + 1)
+    return int(low[0]), int(low[1]), int(high[0]), int(high[1])
+
+
+def test_foreground_box_is_the_box_of_opencvs_moments():
+    """On random masks (sparse to dense, cropped views, 0 / 1 and 0 / 255) the compiled moments
+    give OpenCV's box exactly."""
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        height, width = rng.integers(1, 120, 2)
+        mask = ((rng.random((height, width)) < rng.choice([0.0, 0.002, 0.05, 0.4, 0.95])) * rng.choice([1, 255])).astype(np.uint8)
+        view = mask[:, rng.integers(0, width) :] if rng.random() < 0.3 else mask
+        roi_std = float(rng.choice([1.0, 2.5, 3.7]))
+        assert foreground_box(view, roi_std) == _box_from_opencv_moments(view, roi_std)
+
+
 def test_flow_on_blob_rectangles_equals_flow_on_the_whole_box():
     """Two blobs far apart: the flow at their pixels is the flow of the whole foreground box."""
     shape = (240, 320)
