@@ -133,6 +133,8 @@ def parse_args() -> argparse.Namespace:
                         help="the runner's distance below which --reach-gain acts (default: the runner's, 0.35)")
     parser.add_argument("--noise-filter-support", type=int, default=None,
                         help="the runner's frontend noise filter (default: the runner's, off; docs/perception.md)")
+    parser.add_argument("--acquisition-open-px", type=int, default=None,
+                        help="the runner's frontend opening until a throw is established (default: the runner's, off; docs/perception.md)")
     parser.add_argument("--drop", type=_bounded(0.0, 1.0, "a share of datagrams in [0, 1]"), default=0.0,
                         help="share of datagrams the wire loses, in each direction (live events only)")
     parser.add_argument("--jitter-ms", type=_bounded(0.0, 1000.0, "0 to 1000 milliseconds"), default=0.0,
@@ -234,7 +236,8 @@ def runner_args(args: argparse.Namespace) -> tuple[str, ...]:
                         ("--strategy", args.strategy), ("--refine-until-s", args.refine_until_s),
                         ("--stable-latch-within-s", args.stable_latch_within_s),
                         ("--commit-time-to-impact-s", args.commit_time_to_impact_s),
-                        ("--noise-filter-support", args.noise_filter_support), ("--reach-gain", args.reach_gain),
+                        ("--noise-filter-support", args.noise_filter_support), ("--acquisition-open-px", args.acquisition_open_px),
+                        ("--reach-gain", args.reach_gain),
                         ("--reach-gain-within-m", args.reach_gain_within_m)):
         if value is not None:
             flags += [flag, str(value)]

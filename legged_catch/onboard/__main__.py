@@ -84,6 +84,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--noise-filter-support", type=int, default=0, metavar="N",
                         help="drop events with fewer than N events in their 8 neighbouring pixels (default 0: off; "
                              "2 for a sensor with many hot pixels or much background activity)")
+    parser.add_argument("--acquisition-open-px", type=int, default=0, metavar="PX",
+                        help="opening of the frontend's moving mask until a throw is established (default 0: the mask's "
+                             "own; 2 finds a looming ball sooner; docs/perception.md)")
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")
@@ -159,7 +162,8 @@ def build(args: argparse.Namespace) -> tuple[OnboardRunner, EventSource | None, 
         camera_name = None if source is None else source.camera_name
         camera = (CameraModel.from_dv_calibration(args.calibration, camera_name) if args.calibration
                   else CameraModel.dvxplorer_reference())
-        estimator = ESTIMATORS[args.estimator](camera, noise_filter_support=args.noise_filter_support)
+        estimator = ESTIMATORS[args.estimator](camera, noise_filter_support=args.noise_filter_support,
+                                               acquisition_open_px=args.acquisition_open_px)
         T_base_camera = (read_camera_mount_json(args.camera_mount) if args.camera_mount
                          else mjcf_camera_mount() if source is not None else None)
         runner = OnboardRunner(policy, estimator, runner_config(args, camera, T_base_camera))

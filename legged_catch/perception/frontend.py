@@ -241,5 +241,5 @@ class Frontend:
             impact_point_base=self._median.value(),
             time_to_impact_s=time_to_impact,
             trajectory=self._trajectory,
-            detections=detections.points,
+            detections=detections.points.copy(),  # the track's own storage is a view: the caller's copy cannot corrupt it
         )

@@ -9,3 +9,11 @@ def test_the_noise_filter_is_off_by_default_and_set_by_the_runner():
     frontend = ESTIMATORS["frontend"](None, noise_filter_support=2)
     assert isinstance(frontend, Frontend) and frontend.config.noise_filter.min_support == 2
     assert isinstance(ESTIMATORS["none"](None, noise_filter_support=2), NullEstimator)
+
+
+def test_the_acquisition_mask_is_off_by_default_and_set_by_the_runner():
+    assert ESTIMATORS["frontend"](None).config.acquisition_segmentation is None
+    frontend = ESTIMATORS["frontend"](None, acquisition_open_px=2)
+    assert frontend.config.acquisition_segmentation.open_px == 2
+    assert frontend.config.segmentation.open_px == frontend.config.segmentation.__class__().open_px
+    assert isinstance(ESTIMATORS["none"](None, acquisition_open_px=2), NullEstimator)

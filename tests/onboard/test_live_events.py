@@ -155,3 +155,4 @@ def test_cli_refusals_are_one_line(policy_path, recording_path, tmp_path, capsys
     assert "camera mount file not found" in _error_line(
         capsys, *policy, "--events", str(recording_path), "--camera-mount", str(tmp_path / "mount.json"))
     assert _error_line(capsys, *policy, "--noise-filter-support", "-1") == "error: min_support must be >= 0, got -1"
+    assert _error_line(capsys, *policy, "--acquisition-open-px", "-1") == "error: acquisition_open_px must be >= 0 (0: off), got -1"

@@ -43,10 +43,11 @@ def test_latch_flags_reach_the_runner_command_line(monkeypatch):
     evaluate = load_script("evaluate_catch")
     monkeypatch.setattr(sys, "argv", ["evaluate_catch.py", "--strategy", "refine", "--refine-until-s", "0.15",
                                       "--stable-latch-within-s", "none", "--commit-time-to-impact-s", "0.45",
-                                      "--latency-ms", "measured", "--noise-filter-support", "2", "--frontend-rate-hz", "200",
+                                      "--latency-ms", "measured", "--noise-filter-support", "2", "--acquisition-open-px", "2", "--frontend-rate-hz", "200",
                                       "--latch-after-stable-updates", "6", "--reach-gain", "2", "--reach-gain-within-m", "0.3"])
     flags = evaluate.runner_args(evaluate.parse_args())
     assert runner_parse_args(["--policy", "policy.onnx", *flags]).noise_filter_support == 2
+    assert runner_parse_args(["--policy", "policy.onnx", *flags]).acquisition_open_px == 2
     config = runner_config(runner_parse_args(["--policy", "policy.onnx", *flags]))
     assert config.target.preview_before_latch and config.target.refine_while_latched
     assert config.target.refine_until_s == 0.15 and config.estimate_latency_s is None
