@@ -134,7 +134,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--noise-filter-support", type=int, default=None,
                         help="the runner's frontend noise filter (default: the runner's, off; docs/perception.md)")
     parser.add_argument("--acquisition-open-px", type=int, default=None,
-                        help="the runner's frontend opening until a throw is established (default: the runner's, off; docs/perception.md)")
+                        help="the runner's frontend opening until a throw is established, 0: off (default: the runner's, 2; docs/perception.md)")
     parser.add_argument("--drop", type=_bounded(0.0, 1.0, "a share of datagrams in [0, 1]"), default=0.0,
                         help="share of datagrams the wire loses, in each direction (live events only)")
     parser.add_argument("--jitter-ms", type=_bounded(0.0, 1000.0, "0 to 1000 milliseconds"), default=0.0,

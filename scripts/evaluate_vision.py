@@ -30,7 +30,7 @@ from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.noise import NoiseFilterConfig
-from legged_catch.perception.frontend import FrontendConfig
+from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION, FrontendConfig
 from legged_catch.perception.segmentation import SegmentationConfig
 from legged_catch.perception.throw import ThrowConfig
 from legged_catch.perception.trajectory import RansacConfig
@@ -79,7 +79,7 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--median-window", type=int, default=ThrowConfig.median_window, help="published impacts the median runs over")
     gates.add_argument("--theta0", type=float, default=SegmentationConfig.theta0, help="moving-pixel threshold on rho at rest (perception/segmentation.py)")
     gates.add_argument("--open-px", type=int, default=SegmentationConfig.open_px, help="opening kernel of the moving mask, pixels")
-    gates.add_argument("--acquisition-open-px", type=int, default=0, help="opening kernel of the mask until a throw is established, pixels (0: the mask's own; FrontendConfig.acquisition_segmentation)")
+    gates.add_argument("--acquisition-open-px", type=int, default=ACQUISITION_SEGMENTATION.open_px, help="opening kernel of the mask until a throw is established, pixels (0: the mask's own; FrontendConfig.acquisition_segmentation)")
     gates.add_argument("--acquisition-detections", type=int, default=FrontendConfig.acquisition_detections, help="detections that establish a throw")
     gates.add_argument("--min-size-px", type=float, default=DepthConfig.min_size_px, help="smallest ball box (pixels at the reference focal length)")
     parser.add_argument("--lead-speed-min", type=float, default=10.0, help="report the lead of the first usable estimate over throws at least this fast, m/s")

@@ -84,9 +84,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--noise-filter-support", type=int, default=0, metavar="N",
                         help="drop events with fewer than N events in their 8 neighbouring pixels (default 0: off; "
                              "2 for a sensor with many hot pixels or much background activity)")
-    parser.add_argument("--acquisition-open-px", type=int, default=0, metavar="PX",
-                        help="opening of the frontend's moving mask until a throw is established (default 0: the mask's "
-                             "own; 2 finds a looming ball sooner; docs/perception.md)")
+    parser.add_argument("--acquisition-open-px", type=int, default=None, metavar="PX",
+                        help="opening of the frontend's moving mask until a throw is established (default: the "
+                             "frontend's, 2, which finds a looming ball sooner; 0: the mask's own 3 px throughout; docs/perception.md)")
     parser.add_argument("--state-timeout-s", type=float, default=0.1,
                         help="wall-clock silence of the robot after which the stance is sent")
     parser.add_argument("--duration-s", type=float, help="stop after this many seconds (default: run until killed)")

@@ -36,20 +36,24 @@ class EstimatorUnavailable(RuntimeError):
     """The requested estimator cannot be built on this install."""
 
 
-def make_frontend(camera=None, ball_diameter_m: float = 0.10, noise_filter_support: int = 0, acquisition_open_px: int = 0):
+def make_frontend(camera=None, ball_diameter_m: float = 0.10, noise_filter_support: int = 0, acquisition_open_px: int | None = None):
     """The event frontend for ``camera`` (a CameraModel; default: the paper's DVXplorer calibration);
     ``noise_filter_support`` > 0 drops events with fewer neighbours (perception/noise.py);
-    ``acquisition_open_px`` > 0 cleans the mask with that opening until a throw is established
-    (FrontendConfig.acquisition_segmentation)."""
+    ``acquisition_open_px``: the mask's opening until a throw is established (None: the frontend's
+    default; 0: the mask's own throughout; FrontendConfig.acquisition_segmentation)."""
     try:
         from legged_catch.perception import CameraModel, Frontend, FrontendConfig
+        from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION
         from legged_catch.perception.noise import NoiseFilterConfig
         from legged_catch.perception.segmentation import SegmentationConfig
     except ImportError as err:
         raise EstimatorUnavailable(f"the event frontend (legged_catch.perception.Frontend) is not available: {err}") from None
-    if acquisition_open_px < 0:
+    if acquisition_open_px is None:
+        acquisition = ACQUISITION_SEGMENTATION
+    elif acquisition_open_px < 0:
         raise ValueError(f"acquisition_open_px must be >= 0 (0: off), got {acquisition_open_px}")
-    acquisition = SegmentationConfig(open_px=acquisition_open_px) if acquisition_open_px > 0 else None
+    else:
+        acquisition = SegmentationConfig(open_px=acquisition_open_px) if acquisition_open_px > 0 else None
     return Frontend(FrontendConfig(camera=camera or CameraModel.dvxplorer_reference(), ball_diameter=ball_diameter_m,
                                    noise_filter=NoiseFilterConfig(min_support=noise_filter_support), acquisition_segmentation=acquisition))
 

@@ -29,6 +29,9 @@ from legged_catch.perception.timestamp_image import TimestampImage, TimestampIma
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, RansacConfig, Trajectory, fit_trajectory
 
 
+ACQUISITION_SEGMENTATION = SegmentationConfig(open_px=2)  # FrontendConfig.acquisition_segmentation's default
+
+
 @dataclass(frozen=True)
 class FrontendConfig:
     """Everything the frontend needs; defaults are the paper's or the reference values."""
@@ -40,13 +43,14 @@ class FrontendConfig:
     motion_compensation: bool = True
     gravity_world: tuple[float, float, float] = GRAVITY_WORLD_M_S2
     segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
-    # Optional: until a throw holds ``acquisition_detections`` detections (and between throws) the mask is
-    # cleaned with ``acquisition_segmentation`` instead. Just after the release a looming ball moves 1-2 px
-    # per 10 ms and its newest events form a crescent that the 3 px opening removes, so it is often found
-    # tens of ms late; ``SegmentationConfig(open_px=2)`` finds it sooner. Off (None) by default: on the
-    # simulated throws it gave earlier and better estimates, on the synthetic test throws worse early fits
-    # (docs/experiments/perception.md, session 17).
-    acquisition_segmentation: SegmentationConfig | None = None
+    # Until a throw holds ``acquisition_detections`` detections (and between throws) the mask is cleaned
+    # with ``acquisition_segmentation`` instead. Just after the release a looming ball moves 1-2 px per
+    # 10 ms and its newest events form a crescent that the 3 px opening removes, so it was often found
+    # tens of ms late; the 2 px opening finds it sooner, and an established throw goes back to
+    # ``segmentation``, which reads the near ball better. Measured: earlier first estimates of fast throws,
+    # more good latches and catches in the closed loop (docs/experiments/perception.md and closed_loop.md,
+    # session 17). None: ``segmentation`` throughout (the reference pipeline).
+    acquisition_segmentation: SegmentationConfig | None = ACQUISITION_SEGMENTATION
     acquisition_detections: int = 12
     flow: FlowConfig = field(default_factory=FlowConfig)
     clustering: ClusteringConfig = field(default_factory=ClusteringConfig)

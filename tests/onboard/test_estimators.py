@@ -2,6 +2,7 @@
 
 from legged_catch.onboard.estimators import ESTIMATORS, NullEstimator
 from legged_catch.perception import Frontend
+from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION
 
 
 def test_the_noise_filter_is_off_by_default_and_set_by_the_runner():
@@ -11,9 +12,10 @@ def test_the_noise_filter_is_off_by_default_and_set_by_the_runner():
     assert isinstance(ESTIMATORS["none"](None, noise_filter_support=2), NullEstimator)
 
 
-def test_the_acquisition_mask_is_off_by_default_and_set_by_the_runner():
-    assert ESTIMATORS["frontend"](None).config.acquisition_segmentation is None
-    frontend = ESTIMATORS["frontend"](None, acquisition_open_px=2)
-    assert frontend.config.acquisition_segmentation.open_px == 2
+def test_the_acquisition_mask_is_the_frontends_by_default_and_set_by_the_runner():
+    assert ESTIMATORS["frontend"](None).config.acquisition_segmentation == ACQUISITION_SEGMENTATION
+    assert ESTIMATORS["frontend"](None, acquisition_open_px=0).config.acquisition_segmentation is None
+    frontend = ESTIMATORS["frontend"](None, acquisition_open_px=4)
+    assert frontend.config.acquisition_segmentation.open_px == 4
     assert frontend.config.segmentation.open_px == frontend.config.segmentation.__class__().open_px
     assert isinstance(ESTIMATORS["none"](None, acquisition_open_px=2), NullEstimator)

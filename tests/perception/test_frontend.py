@@ -74,7 +74,10 @@ def test_a_ball_hidden_for_80_ms_continues_its_throw_when_it_comes_back_on_the_p
     scene, events = sideways_throw
     gap = (events.t_us >= 120_000) & (events.t_us < 200_000)
     hidden = dataclasses.replace(events, x=events.x[~gap], y=events.y[~gap], t_us=events.t_us[~gap], p=events.p[~gap])
-    estimates = feed(Frontend(test_frontend_config(throw=ThrowConfig(resume_within_m=resume_within_m))), scene, hidden)
+    # Without the acquisition mask: with it this synthetic throw's early published path is 0.40 m from the
+    # returning ball (0.15 m without), so the rule rightly starts a new throw (docs/experiments/perception.md, session 17).
+    config = test_frontend_config(throw=ThrowConfig(resume_within_m=resume_within_m), acquisition_segmentation=None)
+    estimates = feed(Frontend(config), scene, hidden)
     before = len(estimates[120_000].detections)
     final = estimates[max(estimates)]
     if resume_within_m is None:
@@ -92,7 +95,7 @@ def test_acquisition_segmentation_is_used_until_the_throw_is_established(sideway
     """A mask that finds nothing while acquiring keeps every throw from starting; the default mask as the
     acquisition's changes nothing; the finer opening finds the ball no later than the default."""
     scene, events = sideways_throw
-    plain = feed(Frontend(test_frontend_config()), scene, events)
+    plain = feed(Frontend(test_frontend_config(acquisition_segmentation=None)), scene, events)
     blind = feed(Frontend(test_frontend_config(acquisition_segmentation=SegmentationConfig(theta0=2.0, theta_max=2.0))), scene, events)
     assert all(len(e.detections) == 0 for e in blind.values())
     same = feed(Frontend(test_frontend_config(acquisition_segmentation=SegmentationConfig())), scene, events)

@@ -60,7 +60,9 @@ def _truth():
 
 def test_noisy_throw_is_estimated_with_the_filter(noisy_throw):
     scene, events = noisy_throw
-    estimates = feed(Frontend(test_frontend_config(noise_filter=NoiseFilterConfig(min_support=2))), scene, events)
+    # The filter's effect alone: the acquisition mask ends this synthetic throw 0.162 m off against 0.148 m
+    # (docs/experiments/perception.md, session 17).
+    estimates = feed(Frontend(test_frontend_config(noise_filter=NoiseFilterConfig(min_support=2), acquisition_segmentation=None)), scene, events)
     final = estimates[max(estimates)]
     assert final.impact_point_base is not None
     assert np.linalg.norm(final.impact_point_base - _truth()) < 0.15
