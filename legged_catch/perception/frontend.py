@@ -73,6 +73,8 @@ class FrontendConfig:
             raise ValueError(f"ball_diameter must be positive (metres), got {self.ball_diameter}")
         if self.window_us <= 0:
             raise ValueError(f"window_us must be positive, got {self.window_us}")
+        if self.acquisition_segmentation is not None and not isinstance(self.acquisition_segmentation, SegmentationConfig):
+            raise TypeError(f"acquisition_segmentation must be a SegmentationConfig or None, got {type(self.acquisition_segmentation).__name__}")
         if self.acquisition_detections < 1:
             raise ValueError(f"acquisition_detections must be >= 1, got {self.acquisition_detections}")
         if self.thresholds_at_focal_px is not None and not self.thresholds_at_focal_px > 0:

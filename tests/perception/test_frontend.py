@@ -105,6 +105,8 @@ def test_acquisition_segmentation_is_used_until_the_throw_is_established(sideway
     assert len(finer[max(finer)].detections) > 10 and finer[max(finer)].impact_point_base is not None
 
 
-def test_acquisition_detections_must_be_positive():
+def test_acquisition_settings_are_checked():
     with pytest.raises(ValueError, match="acquisition_detections"):
         test_frontend_config(acquisition_detections=0)
+    with pytest.raises(TypeError, match="acquisition_segmentation"):
+        test_frontend_config(acquisition_segmentation={"open_px": 2})
