@@ -30,7 +30,7 @@ from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.noise import NoiseFilterConfig
-from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION, FrontendConfig
+from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION, FrontendConfig, acquisition_segmentation
 from legged_catch.perception.segmentation import SegmentationConfig
 from legged_catch.perception.throw import ThrowConfig
 from legged_catch.perception.trajectory import RansacConfig
@@ -193,11 +193,11 @@ def main() -> None:
         throw = ThrowConfig(min_points_for_fit=args.min_points_for_fit, median_window=args.median_window)
     except ValueError as error:
         raise SystemExit(f"--min-points-for-fit / --median-window: {error}") from None
-    if args.acquisition_detections < 1 or args.acquisition_open_px < 0:
-        raise SystemExit(f"--acquisition-detections must be >= 1 and --acquisition-open-px >= 0, got {args.acquisition_detections}, {args.acquisition_open_px}")
+    if args.acquisition_detections < 1:
+        raise SystemExit(f"--acquisition-detections must be >= 1, got {args.acquisition_detections}")
     try:
         segmentation = SegmentationConfig(theta0=args.theta0, open_px=args.open_px)
-        acquisition = {"acquisition_segmentation": replace(segmentation, open_px=args.acquisition_open_px) if args.acquisition_open_px > 0 else None,
+        acquisition = {"acquisition_segmentation": acquisition_segmentation(args.acquisition_open_px, segmentation),
                        "acquisition_detections": args.acquisition_detections}
     except ValueError as error:
         raise SystemExit(f"--theta0 / --open-px / --acquisition-open-px: {error}") from None

@@ -43,17 +43,11 @@ def make_frontend(camera=None, ball_diameter_m: float = 0.10, noise_filter_suppo
     default; 0: the mask's own throughout; FrontendConfig.acquisition_segmentation)."""
     try:
         from legged_catch.perception import CameraModel, Frontend, FrontendConfig
-        from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION
+        from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION, acquisition_segmentation
         from legged_catch.perception.noise import NoiseFilterConfig
-        from legged_catch.perception.segmentation import SegmentationConfig
     except ImportError as err:
         raise EstimatorUnavailable(f"the event frontend (legged_catch.perception.Frontend) is not available: {err}") from None
-    if acquisition_open_px is None:
-        acquisition = ACQUISITION_SEGMENTATION
-    elif acquisition_open_px < 0:
-        raise ValueError(f"acquisition_open_px must be >= 0 (0: off), got {acquisition_open_px}")
-    else:
-        acquisition = SegmentationConfig(open_px=acquisition_open_px) if acquisition_open_px > 0 else None
+    acquisition = ACQUISITION_SEGMENTATION if acquisition_open_px is None else acquisition_segmentation(acquisition_open_px)
     return Frontend(FrontendConfig(camera=camera or CameraModel.dvxplorer_reference(), ball_diameter=ball_diameter_m,
                                    noise_filter=NoiseFilterConfig(min_support=noise_filter_support), acquisition_segmentation=acquisition))
 

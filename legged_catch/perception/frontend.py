@@ -9,7 +9,7 @@ bearings with gravity fixing the scale -> impact point -> median.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -30,6 +30,14 @@ from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, RansacConfig,
 
 
 ACQUISITION_SEGMENTATION = SegmentationConfig(open_px=2)  # FrontendConfig.acquisition_segmentation's default
+
+
+def acquisition_segmentation(open_px: int, base: SegmentationConfig = SegmentationConfig()) -> SegmentationConfig | None:
+    """The acquisition mask a command line's ``--acquisition-open-px`` asks for: ``base`` with that
+    opening, or None (the mask's own throughout) for 0."""
+    if open_px < 0:
+        raise ValueError(f"acquisition_open_px must be >= 0 (0: off), got {open_px}")
+    return replace(base, open_px=open_px) if open_px > 0 else None
 
 
 @dataclass(frozen=True)
@@ -144,6 +152,10 @@ class Frontend:
     def reset(self) -> None:
         """Forget the current throw (its detections, trajectory and median filter)."""
         self._throw.clear()
+        self._forget_estimate()
+
+    def _forget_estimate(self) -> None:
+        """Drop the published trajectory and the median (a new throw has begun)."""
         self._median.reset()
         self._trajectory = self._impact_t_us = None
 
@@ -162,8 +174,7 @@ class Frontend:
         T_world_camera, T_world_base = self._poses.at(t_end)
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
         if self._throw.record(t_end, point_world, T_world_camera, self._on_published_path):
-            self._median.reset()
-            self._trajectory = self._impact_t_us = None
+            self._forget_estimate()
         detections = self._throw.arrays()  # stacked once per update: the refit and the estimate read it
         if point_world is not None and self._throw.ready:
             self._refit(detections, T_world_base)
