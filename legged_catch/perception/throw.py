@@ -27,10 +27,14 @@ class ThrowConfig:
     """
 
     reset_after_missed: int = 5
-    # After such a gap a detection within this distance of the current throw's fitted path (at its time)
-    # continues the throw (None: every gap ends it, the reference rule). The closed loop's lunges hid the
-    # ball for 50-100 ms (docs/experiments/closed_loop.md); the path's drift over that is centimetres.
+    # After such a gap a detection continues the throw (None: every gap ends it, the reference rule) when it
+    # lies within this distance of the current throw's fitted path (at its time) across the camera's line of
+    # sight, and its range within ``resume_range_fraction`` of the path's. The closed loop's lunges hid the
+    # ball for 50-100 ms (docs/experiments/closed_loop.md); the path's drift over that is centimetres. The
+    # two are judged apart because a size-based range can be tens of per cent off while the bearing is
+    # good to a pixel: a 3D distance split slow lobs whose returning ball read 16 % far (0.5 m at 3.3 m).
     resume_within_m: float | None = 0.3
+    resume_range_fraction: float = 0.3
     max_points: int = 50
     # 4: fewer detections first fit a few ms sooner and no better (docs/experiments/perception.md).
     min_points_for_fit: int = 4
@@ -45,6 +49,8 @@ class ThrowConfig:
             raise ValueError(f"median_window must be >= 1, got {self.median_window}")
         if self.resume_within_m is not None and not self.resume_within_m > 0:
             raise ValueError(f"resume_within_m must be positive or None, got {self.resume_within_m}")
+        if not 0 < self.resume_range_fraction < 1:
+            raise ValueError(f"resume_range_fraction must be in (0, 1), got {self.resume_range_fraction}")
 
 
 class Detections(NamedTuple):
@@ -85,12 +91,13 @@ class ThrowTrack:
         if point_world is None:
             self._missed += 1
             return False
+        T_world_camera = np.asarray(T_world_camera, dtype=float)
         new_throw = not len(self) or (self._missed >= self._config.reset_after_missed
-                                      and not self._on_path(t_us, point_world, predict))
+                                      and not self._on_path(t_us, point_world, T_world_camera[:3, 3], predict))
         if new_throw:
             self.clear()
         self._missed = 0
-        self._append(int(t_us), point_world, np.asarray(T_world_camera, dtype=float))
+        self._append(int(t_us), point_world, T_world_camera)
         return new_throw
 
     def _append(self, t_us: int, point_world: np.ndarray, pose: np.ndarray) -> None:
@@ -106,12 +113,21 @@ class ThrowTrack:
         self._stop += 1
         self._start = max(self._start, self._stop - self._config.max_points)
 
-    def _on_path(self, t_us: int, point_world: np.ndarray, predict: Callable[[int], np.ndarray | None] | None) -> bool:
-        """Whether a detection after a gap lies within ``resume_within_m`` of the fitted path."""
-        if predict is None or self._config.resume_within_m is None:
+    def _on_path(self, t_us: int, point_world: np.ndarray, camera_position: np.ndarray,
+                 predict: Callable[[int], np.ndarray | None] | None) -> bool:
+        """Whether a detection after a gap, seen from ``camera_position``, lies on the fitted path: within
+        ``resume_within_m`` of it across the line of sight and ``resume_range_fraction`` along it."""
+        config = self._config
+        if predict is None or config.resume_within_m is None:
             return False
         predicted = predict(t_us)
-        return predicted is not None and float(np.linalg.norm(np.asarray(point_world) - predicted)) < self._config.resume_within_m
+        if predicted is None:
+            return False
+        seen, expected = np.asarray(point_world, dtype=float) - camera_position, predicted - camera_position
+        seen_range, expected_range = float(np.linalg.norm(seen)), float(np.linalg.norm(expected))
+        if not (seen_range > 0 and expected_range > 0 and abs(seen_range / expected_range - 1.0) < config.resume_range_fraction):
+            return False
+        return float(np.linalg.norm(np.cross(seen / seen_range, expected))) < config.resume_within_m
 
     @property
     def ended(self) -> bool:

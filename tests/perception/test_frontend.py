@@ -74,9 +74,9 @@ def test_a_ball_hidden_for_80_ms_continues_its_throw_when_it_comes_back_on_the_p
     scene, events = sideways_throw
     gap = (events.t_us >= 120_000) & (events.t_us < 200_000)
     hidden = dataclasses.replace(events, x=events.x[~gap], y=events.y[~gap], t_us=events.t_us[~gap], p=events.p[~gap])
-    # Without the acquisition mask: with it this synthetic throw's early published path is 0.40 m from the
-    # returning ball (0.15 m without), so the rule rightly starts a new throw (docs/experiments/perception.md, session 17).
-    config = test_frontend_config(throw=ThrowConfig(resume_within_m=resume_within_m), acquisition_segmentation=None)
+    # With the acquisition mask the early published path is 0.40 m from the returning ball, most of it along
+    # the line of sight (the size-based range), which the rule judges apart (docs/experiments/perception.md, session 18).
+    config = test_frontend_config(throw=ThrowConfig(resume_within_m=resume_within_m))
     estimates = feed(Frontend(config), scene, hidden)
     before = len(estimates[120_000].detections)
     final = estimates[max(estimates)]

@@ -12,7 +12,8 @@ from legged_catch.perception.throw import ThrowConfig, ThrowTrack
     "kwargs, field",
     [({"min_points_for_fit": 1}, "min_points_for_fit"), ({"min_points_for_fit": 60}, "min_points_for_fit"),
      ({"median_window": 0}, "median_window"), ({"reset_after_missed": 0}, "reset_after_missed"),
-     ({"resume_within_m": 0.0}, "resume_within_m")],
+     ({"resume_within_m": 0.0}, "resume_within_m"), ({"resume_range_fraction": 0.0}, "resume_range_fraction"),
+     ({"resume_range_fraction": 1.0}, "resume_range_fraction")],
 )
 def test_throw_config_refuses_sizes_that_cannot_work(kwargs, field):
     with pytest.raises(ValueError, match=field):
@@ -38,14 +39,20 @@ def _track_with_a_gap(config: ThrowConfig, predicted: np.ndarray | None) -> tupl
     return track, track.record(100_000, np.array([1.0, 0.0, 0.0]), np.eye(4), lambda t_us: predicted)
 
 
-def test_a_detection_on_the_fitted_path_after_a_gap_continues_the_throw():
+@pytest.mark.parametrize("predicted", [
+    np.array([0.9, 0.1, 0.0]),
+    # 0.31 m away, but along the line of sight (the camera sits at the origin): a size-based range 28 % off
+    np.array([0.78, 0.05, 0.0]),
+])
+def test_a_detection_on_the_fitted_path_after_a_gap_continues_the_throw(predicted):
     """The robot's lunge hides the ball for a few updates: the throw goes on if the ball is back on its path."""
-    track, new = _track_with_a_gap(ThrowConfig(), predicted=np.array([0.9, 0.1, 0.0]))
+    track, new = _track_with_a_gap(ThrowConfig(), predicted=predicted)
     assert not new and len(track) == 4
 
 
 @pytest.mark.parametrize("config, predicted", [
-    (ThrowConfig(), np.array([0.5, 0.0, 0.0])),  # off the path: another ball
+    (ThrowConfig(), np.array([0.5, 0.0, 0.0])),  # on the line of sight at half the range: another ball
+    (ThrowConfig(), np.array([1.0, 0.32, 0.0])),  # 0.32 m across the line of sight
     (ThrowConfig(), None),  # no fit to compare with
     (ThrowConfig(resume_within_m=None), np.array([1.0, 0.0, 0.0])),  # the reference rule: every gap ends a throw
 ])
