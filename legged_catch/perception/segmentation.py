@@ -289,14 +289,25 @@ def erode_for_opening(mask: np.ndarray, config: SegmentationConfig) -> np.ndarra
 
 def finish_clean_up(eroded: np.ndarray, above_threshold: np.ndarray, config: SegmentationConfig) -> np.ndarray:
     """Complete the opening of the ``eroded`` mask, give back the rim (pixels whose own T
-    passes, ``above_threshold``), close."""
-    mask = cv2.dilate(eroded, _square(config.open_px)) if config.open_px > 1 else eroded
+    passes, ``above_threshold``), close.
+
+    The second half of the opening and of the closing take the mirrored anchor: OpenCV does not
+    mirror a kernel between erosion and dilation (``cv2.morphologyEx`` neither), so with an even
+    size (the 4 px closing, the 2 px acquisition opening) each moved the mask by a pixel down and
+    to the right, and the ball's bearing with it (measured: +1.1 / +0.8 px in x / y)."""
+    mask = cv2.dilate(eroded, _square(config.open_px), anchor=_mirrored_anchor(config.open_px)) if config.open_px > 1 else eroded
     if config.recover_px > 0:
         grown = cv2.dilate(mask, _square(2 * config.recover_px + 1))
         mask = grown & above_threshold.view(np.uint8)
     if config.close_px > 1:
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _square(config.close_px))
+        kernel = _square(config.close_px)
+        mask = cv2.erode(cv2.dilate(mask, kernel), kernel, anchor=_mirrored_anchor(config.close_px))
     return mask
+
+
+def _mirrored_anchor(size: int) -> tuple[int, int]:
+    """The anchor of a ``size`` square kernel mirrored about its centre (OpenCV's default: size // 2)."""
+    return (size - 1 - size // 2,) * 2
 
 
 @lru_cache(maxsize=8)

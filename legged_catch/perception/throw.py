@@ -32,9 +32,11 @@ class ThrowConfig:
     # sight, and its range within ``resume_range_fraction`` of the path's. The closed loop's lunges hid the
     # ball for 50-100 ms (docs/experiments/closed_loop.md); the path's drift over that is centimetres. The
     # two are judged apart because a size-based range can be tens of per cent off while the bearing is
-    # good to a pixel: a 3D distance split slow lobs whose returning ball read 16 % far (0.5 m at 3.3 m).
+    # good to a pixel: a 3D distance split slow lobs whose returning ball read 16 % far (0.5 m at 3.3 m), and
+    # the first window after a gap holds a fragment of the ball (33 % far on the synthetic test throw).
+    # Another ball on the same line of sight (a new throw from the thrower) is metres farther.
     resume_within_m: float | None = 0.3
-    resume_range_fraction: float = 0.3
+    resume_range_fraction: float = 0.5
     max_points: int = 50
     # 4: fewer detections first fit a few ms sooner and no better (docs/experiments/perception.md).
     min_points_for_fit: int = 4
