@@ -33,8 +33,10 @@ def project_and_add(
     canvas_height`` when outside) and its seconds since the anchor, adds both to the pixel's
     row of ``sums_counts`` (time sum, count: one cache line per event), and returns the box
     (x0, y0, x1, y1, end exclusive; empty: x0 >= x1) of the events inside and how many pixels
-    they occupied anew (-1, and nothing added, if an event lies outside the sensor). Gathers, arithmetic and scatters run as separate loops: interleaved,
-    the random lookups stall the arithmetic (2.5x slower here).
+    they occupied anew (-1, and nothing added, if an event lies outside the sensor). Gathers,
+    arithmetic, the canvas test and scatters run as separate loops: interleaved, the random
+    lookups stall the arithmetic (2.5x slower here), and without branches the arithmetic and the
+    test vectorise (the rounded rows and columns reuse the gathered bearings' arrays).
     """
     n = t_us.size
     sensor_height = bearings.shape[0] // sensor_width
@@ -44,27 +46,29 @@ def project_and_add(
             return 0, 0, 0, 0, -1  # an event outside the sensor: nothing added
         sensor_pixel = np.intp(y[i]) * sensor_width + np.intp(x[i])
         xs[i], ys[i] = bearings[sensor_pixel, 0], bearings[sensor_pixel, 1]
-    h = homography
+    h00, h01, h02, h10, h11, h12, h20, h21, h22 = homography.ravel()
     wx, wy, wz = rate[0], rate[1], rate[2]
     one, micro = _F32(1.0), _F32(1e-6)
-    outside = canvas_width * canvas_height
-    x0, y0, x1, y1 = canvas_width, canvas_height, 0, 0
-    for i in range(n):
+    for i in range(n):  # xs, ys: bearing in, rounded canvas column and row out
         xn, yn = xs[i], ys[i]
         dt = _F32(t_us[i] - t_mid_us) * micro
         gx = (yn * -wz + wy) * dt + xn
         gy = (xn * wz - wx) * dt + yn
         gz = (yn * wx - xn * wy) * dt + one
-        z = gx * h[2, 0] + gy * h[2, 1] + gz * h[2, 2]
-        row = np.rint((gx * h[1, 0] + gy * h[1, 1] + gz * h[1, 2]) / z)
-        column = np.rint((gx * h[0, 0] + gy * h[0, 1] + gz * h[0, 2]) / z)
+        z = gx * h20 + gy * h21 + gz * h22
+        ys[i] = np.rint((gx * h10 + gy * h11 + gz * h12) / z)
+        xs[i] = np.rint((gx * h00 + gy * h01 + gz * h02) / z)
         seconds[i] = _F32(t_us[i] - anchor_t_us) * micro
-        if 0 <= row < canvas_height and 0 <= column < canvas_width:  # NaN fails too
-            r, c = int(row), int(column)
-            canvas_pixel[i] = r * canvas_width + c
-            x0, y0, x1, y1 = min(x0, c), min(y0, r), max(x1, c + 1), max(y1, r + 1)
-        else:
-            canvas_pixel[i] = outside
+    outside = canvas_width * canvas_height
+    height, width = _F32(canvas_height), _F32(canvas_width)
+    x0, y0, x1, y1 = canvas_width, canvas_height, 0, 0
+    for i in range(n):
+        row, column = ys[i], xs[i]
+        inside = (row >= 0) & (row < height) & (column >= 0) & (column < width)  # NaN fails too
+        r, c = (np.int32(row), np.int32(column)) if inside else (np.int32(0), np.int32(0))
+        canvas_pixel[i] = r * canvas_width + c if inside else outside
+        x0, y0 = min(x0, c if inside else canvas_width), min(y0, r if inside else canvas_height)
+        x1, y1 = max(x1, c + 1 if inside else 0), max(y1, r + 1 if inside else 0)
     occupied = 0
     for i in range(n):
         pixel = canvas_pixel[i]
