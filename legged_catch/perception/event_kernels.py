@@ -13,8 +13,32 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 _F32 = np.float32
+# How many events ahead the per-event loops ask for their random table and canvas rows: the
+# lookups miss the caches (2.4 MB of bearings, 3 MB of sums and counts), and the misses the
+# out-of-order core finds by itself are too few to hide the memory's latency.
+_PREFETCH_EVENTS = 64
+
+
+@intrinsic
+def _prefetch(typingctx, array, row):
+    """Ask the CPU to fetch the cache line of ``array[row]`` (the start of that row of a C-contiguous
+    1-D or 2-D array) for reading and writing soon (LLVM's prefetch; it cannot fault)."""
+
+    def codegen(context, builder, signature, args):
+        array_type = signature.args[0]
+        index = [args[1]] + [ir.Constant(ir.IntType(64), 0)] * (array_type.ndim - 1)
+        pointer = cgutils.get_item_pointer(context, builder, array_type, context.make_array(array_type)(context, builder, args[0]), index)
+        byte_pointer, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+        function = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [byte_pointer, i32, i32, i32]), "llvm.prefetch.p0i8")
+        builder.call(function, [builder.bitcast(pointer, byte_pointer), ir.Constant(i32, 1), ir.Constant(i32, 3), ir.Constant(i32, 1)])  # write, keep, data
+        return context.get_dummy_value()
+
+    return types.void(array, row), codegen
 
 
 @numba.njit("UniTuple(i8, 5)(i2[::1], i2[::1], i8[::1], i8, f4[:, ::1], i8, f4[::1], f4[:, ::1], i8, i8, i8, f4[:, ::1], i8[::1], f4[::1])",
@@ -44,6 +68,8 @@ def project_and_add(
     for i in range(n):
         if not (0 <= x[i] < sensor_width and 0 <= y[i] < sensor_height):
             return 0, 0, 0, 0, -1  # an event outside the sensor: nothing added
+        ahead = min(i + _PREFETCH_EVENTS, n - 1)  # checked when its turn comes; a prefetch cannot fault
+        _prefetch(bearings, np.intp(y[ahead]) * sensor_width + np.intp(x[ahead]))
         sensor_pixel = np.intp(y[i]) * sensor_width + np.intp(x[i])
         xs[i], ys[i] = bearings[sensor_pixel, 0], bearings[sensor_pixel, 1]
     h00, h01, h02, h10, h11, h12, h20, h21, h22 = homography.ravel()
@@ -71,6 +97,7 @@ def project_and_add(
         x1, y1 = max(x1, c + 1 if inside else 0), max(y1, r + 1 if inside else 0)
     occupied = 0
     for i in range(n):
+        _prefetch(sums_counts, canvas_pixel[min(i + _PREFETCH_EVENTS, n - 1)])
         pixel = canvas_pixel[i]
         occupied += sums_counts[pixel, 1] == 0 and pixel != outside
         sums_counts[pixel, 0] += seconds[i]
@@ -82,9 +109,10 @@ def project_and_add(
 def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums_counts: np.ndarray) -> int:
     """Subtract events placed by :func:`project_and_add`; returns how many canvas pixels they
     left empty. An emptied pixel keeps no rounding residue of its removed times."""
-    outside = sums_counts.shape[0] - 1
+    outside, n = sums_counts.shape[0] - 1, canvas_pixel.size
     emptied = 0
-    for i in range(canvas_pixel.size):
+    for i in range(n):
+        _prefetch(sums_counts, canvas_pixel[min(i + _PREFETCH_EVENTS, n - 1)])
         pixel = canvas_pixel[i]
         sums_counts[pixel, 0] -= seconds[i]
         sums_counts[pixel, 1] -= 1
