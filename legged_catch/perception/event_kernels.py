@@ -31,7 +31,8 @@ def _prefetch(typingctx, array, row):
 
     def codegen(context, builder, signature, args):
         array_type = signature.args[0]
-        index = [args[1]] + [ir.Constant(ir.IntType(64), 0)] * (array_type.ndim - 1)
+        row = context.cast(builder, args[1], signature.args[1], types.intp)
+        index = [row] + [context.get_constant(types.intp, 0)] * (array_type.ndim - 1)
         pointer = cgutils.get_item_pointer(context, builder, array_type, context.make_array(array_type)(context, builder, args[0]), index)
         byte_pointer, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
         function = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [byte_pointer, i32, i32, i32]), "llvm.prefetch.p0i8")
