@@ -7,6 +7,7 @@ only concatenates what a window needs, dropping what no later window can use.
 from __future__ import annotations
 
 import cv2
+import numba
 import numpy as np
 
 from legged_catch.perception.events import EventInputError, EventPacket, ImuPacket
@@ -51,10 +52,7 @@ class ImuBuffer:
         self._t = np.zeros(0, dtype=np.int64)
         self._gyro = np.zeros((0, 3))
         self._angle = np.zeros((0, 3))  # integral of the rate since the first sample (trapezoids)
-        # What angle_at interpolates, kept as np.interp takes it (float times, one contiguous
-        # array per axis): converted once per packet instead of on every query.
-        self._t_float = np.zeros(0)
-        self._angle_by_axis = np.zeros((3, 0))
+        self._t_float = np.zeros(0)  # the times as angle_at interpolates them: converted once per packet
         self.last_t_us: int | None = None
 
     def append(self, packet: ImuPacket) -> None:
@@ -73,7 +71,7 @@ class ImuBuffer:
         keep = self._t > self.last_t_us - self._history_us
         keep[-1] = True
         self._t, self._gyro, self._angle = self._t[keep], self._gyro[keep], self._angle[keep]
-        self._t_float, self._angle_by_axis = self._t.astype(np.float64), np.ascontiguousarray(self._angle.T)
+        self._t_float = self._t.astype(np.float64)
 
     def mean_gyro(self, t_start_us: int, t_end_us: int) -> np.ndarray:
         """Mean rate of the samples in the window; the nearest sample if none; zero without IMU."""
@@ -92,18 +90,36 @@ class ImuBuffer:
         t = np.asarray(t_us, dtype=np.float64)
         if self._t.size == 0:
             return np.zeros((t.size, 3))
-        samples = self._t_float
         angle = np.empty((t.size, 3))
-        for k in range(3):
-            angle[:, k] = np.interp(t, samples, self._angle_by_axis[k])
-        # Outside the samples (rare): the masks only then (two calls fewer per query otherwise).
-        if t.size and t.min() < samples[0]:
-            before = t < samples[0]
-            angle[before] += (t[before] - samples[0])[:, None] * 1e-6 * self._gyro[0]
-        if t.size and t.max() > samples[-1]:
-            after = t > samples[-1]
-            angle[after] += (t[after] - samples[-1])[:, None] * 1e-6 * self._gyro[-1]
+        _angles_at(np.ascontiguousarray(t.ravel()), self._t_float, self._angle, self._gyro, angle)
         return angle
+
+
+@numba.njit("void(f8[::1], f8[::1], f8[:, ::1], f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
+def _angles_at(t: np.ndarray, samples: np.ndarray, angles: np.ndarray, gyro: np.ndarray, out: np.ndarray) -> None:
+    """:meth:`ImuBuffer.angle_at` (``out`` (N, 3)) for finite times ``t``, bit for bit as it was
+    in numpy (three np.interp calls and masks: about 10 us per query): inside the samples numpy's
+    interpolation (the last sample at or before t; its slope, formula and NaN fallback), outside
+    them the end angle plus the end rate times the time beyond it."""
+    last = samples.size - 1
+    for i in range(t.size):
+        x = t[i]
+        j = np.searchsorted(samples, x, side="right") - 1
+        for k in range(3):
+            if j < 0:
+                out[i, k] = angles[0, k] + (x - samples[0]) * 1e-6 * gyro[0, k]
+            elif j >= last or samples[j] == x:
+                out[i, k] = angles[j, k]
+                if x > samples[last]:
+                    out[i, k] += (x - samples[last]) * 1e-6 * gyro[last, k]
+            else:
+                slope = (angles[j + 1, k] - angles[j, k]) / (samples[j + 1] - samples[j])
+                value = slope * (x - samples[j]) + angles[j, k]
+                if np.isnan(value):
+                    value = slope * (x - samples[j + 1]) + angles[j + 1, k]
+                    if np.isnan(value) and angles[j, k] == angles[j + 1, k]:
+                        value = angles[j, k]
+                out[i, k] = value
 
 
 def interpolate_transform(T_a: np.ndarray, T_b: np.ndarray, alpha: float) -> np.ndarray:
