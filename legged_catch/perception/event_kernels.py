@@ -13,8 +13,33 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 _F32 = np.float32
+# How many events ahead the per-event loops ask for their random table and canvas rows: the
+# lookups miss the caches (2.4 MB of bearings, 3 MB of sums and counts), and the misses the
+# out-of-order core finds by itself are too few to hide the memory's latency.
+_PREFETCH_EVENTS = 64
+
+
+@intrinsic
+def _prefetch(typingctx, array, row):
+    """Ask the CPU to fetch the cache line of ``array[row]`` (the start of that row of a C-contiguous
+    1-D or 2-D array) for reading and writing soon (LLVM's prefetch; it cannot fault)."""
+
+    def codegen(context, builder, signature, args):
+        array_type = signature.args[0]
+        row = context.cast(builder, args[1], signature.args[1], types.intp)
+        index = [row] + [context.get_constant(types.intp, 0)] * (array_type.ndim - 1)
+        pointer = cgutils.get_item_pointer(context, builder, array_type, context.make_array(array_type)(context, builder, args[0]), index)
+        byte_pointer, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+        function = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [byte_pointer, i32, i32, i32]), "llvm.prefetch.p0i8")
+        builder.call(function, [builder.bitcast(pointer, byte_pointer), ir.Constant(i32, 1), ir.Constant(i32, 3), ir.Constant(i32, 1)])  # write, keep, data
+        return context.get_dummy_value()
+
+    return types.void(array, row), codegen
 
 
 @numba.njit("UniTuple(i8, 5)(i2[::1], i2[::1], i8[::1], i8, f4[:, ::1], i8, f4[::1], f4[:, ::1], i8, i8, i8, f4[:, ::1], i8[::1], f4[::1])",
@@ -33,8 +58,10 @@ def project_and_add(
     canvas_height`` when outside) and its seconds since the anchor, adds both to the pixel's
     row of ``sums_counts`` (time sum, count: one cache line per event), and returns the box
     (x0, y0, x1, y1, end exclusive; empty: x0 >= x1) of the events inside and how many pixels
-    they occupied anew (-1, and nothing added, if an event lies outside the sensor). Gathers, arithmetic and scatters run as separate loops: interleaved,
-    the random lookups stall the arithmetic (2.5x slower here).
+    they occupied anew (-1, and nothing added, if an event lies outside the sensor). Gathers,
+    arithmetic, the canvas test and scatters run as separate loops: interleaved, the random
+    lookups stall the arithmetic (2.5x slower here), and without branches the arithmetic and the
+    test vectorise (the rounded rows and columns reuse the gathered bearings' arrays).
     """
     n = t_us.size
     sensor_height = bearings.shape[0] // sensor_width
@@ -42,31 +69,36 @@ def project_and_add(
     for i in range(n):
         if not (0 <= x[i] < sensor_width and 0 <= y[i] < sensor_height):
             return 0, 0, 0, 0, -1  # an event outside the sensor: nothing added
+        ahead = min(i + _PREFETCH_EVENTS, n - 1)  # checked when its turn comes; a prefetch cannot fault
+        _prefetch(bearings, np.intp(y[ahead]) * sensor_width + np.intp(x[ahead]))
         sensor_pixel = np.intp(y[i]) * sensor_width + np.intp(x[i])
         xs[i], ys[i] = bearings[sensor_pixel, 0], bearings[sensor_pixel, 1]
-    h = homography
+    h00, h01, h02, h10, h11, h12, h20, h21, h22 = homography.ravel()
     wx, wy, wz = rate[0], rate[1], rate[2]
     one, micro = _F32(1.0), _F32(1e-6)
-    outside = canvas_width * canvas_height
-    x0, y0, x1, y1 = canvas_width, canvas_height, 0, 0
-    for i in range(n):
+    for i in range(n):  # xs, ys: bearing in, rounded canvas column and row out
         xn, yn = xs[i], ys[i]
         dt = _F32(t_us[i] - t_mid_us) * micro
         gx = (yn * -wz + wy) * dt + xn
         gy = (xn * wz - wx) * dt + yn
         gz = (yn * wx - xn * wy) * dt + one
-        z = gx * h[2, 0] + gy * h[2, 1] + gz * h[2, 2]
-        row = np.rint((gx * h[1, 0] + gy * h[1, 1] + gz * h[1, 2]) / z)
-        column = np.rint((gx * h[0, 0] + gy * h[0, 1] + gz * h[0, 2]) / z)
+        z = gx * h20 + gy * h21 + gz * h22
+        ys[i] = np.rint((gx * h10 + gy * h11 + gz * h12) / z)
+        xs[i] = np.rint((gx * h00 + gy * h01 + gz * h02) / z)
         seconds[i] = _F32(t_us[i] - anchor_t_us) * micro
-        if 0 <= row < canvas_height and 0 <= column < canvas_width:  # NaN fails too
-            r, c = int(row), int(column)
-            canvas_pixel[i] = r * canvas_width + c
-            x0, y0, x1, y1 = min(x0, c), min(y0, r), max(x1, c + 1), max(y1, r + 1)
-        else:
-            canvas_pixel[i] = outside
+    outside = canvas_width * canvas_height
+    height, width = _F32(canvas_height), _F32(canvas_width)
+    x0, y0, x1, y1 = canvas_width, canvas_height, 0, 0
+    for i in range(n):
+        row, column = ys[i], xs[i]
+        inside = (row >= 0) & (row < height) & (column >= 0) & (column < width)  # NaN fails too
+        r, c = (np.int32(row), np.int32(column)) if inside else (np.int32(0), np.int32(0))
+        canvas_pixel[i] = r * canvas_width + c if inside else outside
+        x0, y0 = min(x0, c if inside else canvas_width), min(y0, r if inside else canvas_height)
+        x1, y1 = max(x1, c + 1 if inside else 0), max(y1, r + 1 if inside else 0)
     occupied = 0
     for i in range(n):
+        _prefetch(sums_counts, canvas_pixel[min(i + _PREFETCH_EVENTS, n - 1)])
         pixel = canvas_pixel[i]
         occupied += sums_counts[pixel, 1] == 0 and pixel != outside
         sums_counts[pixel, 0] += seconds[i]
@@ -78,9 +110,10 @@ def project_and_add(
 def remove_placed(canvas_pixel: np.ndarray, seconds: np.ndarray, sums_counts: np.ndarray) -> int:
     """Subtract events placed by :func:`project_and_add`; returns how many canvas pixels they
     left empty. An emptied pixel keeps no rounding residue of its removed times."""
-    outside = sums_counts.shape[0] - 1
+    outside, n = sums_counts.shape[0] - 1, canvas_pixel.size
     emptied = 0
-    for i in range(canvas_pixel.size):
+    for i in range(n):
+        _prefetch(sums_counts, canvas_pixel[min(i + _PREFETCH_EVENTS, n - 1)])
         pixel = canvas_pixel[i]
         sums_counts[pixel, 0] -= seconds[i]
         sums_counts[pixel, 1] -= 1
