@@ -26,6 +26,7 @@ from legged_catch.eventsim.replay import NET_RADIUS, ReplayResult, replay
 from legged_catch.eventsim.event_model import EventModelConfig
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
 from legged_catch.perception.acceptance import AcceptanceConfig
+from legged_catch.perception.ball_choice import BallChoiceConfig
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.depth import DepthConfig
@@ -79,6 +80,7 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--median-window", type=int, default=ThrowConfig.median_window, help="published impacts the median runs over")
     gates.add_argument("--theta0", type=float, default=SegmentationConfig.theta0, help="moving-pixel threshold on rho at rest (perception/segmentation.py)")
     gates.add_argument("--open-px", type=int, default=SegmentationConfig.open_px, help="opening kernel of the moving mask, pixels")
+    gates.add_argument("--ball-choice", choices=("on", "off"), default="on" if BallChoiceConfig.enabled else "off", help="prefer the box near the throw's predicted ball to the largest (perception/ball_choice.py)")
     gates.add_argument("--acquisition-open-px", type=int, default=ACQUISITION_SEGMENTATION.open_px, help="opening kernel of the mask until a throw is established, pixels (0: the mask's own; FrontendConfig.acquisition_segmentation)")
     gates.add_argument("--acquisition-detections", type=int, default=FrontendConfig.acquisition_detections, help="detections that establish a throw")
     gates.add_argument("--min-size-px", type=float, default=DepthConfig.min_size_px, help="smallest ball box (pixels at the reference focal length)")
@@ -211,7 +213,7 @@ def main() -> None:
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
         frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px,
-                                noise_filter, throw, segmentation, **acquisition)
+                                noise_filter, throw, segmentation, ball_choice=BallChoiceConfig(enabled=args.ball_choice == "on"), **acquisition)
         result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:

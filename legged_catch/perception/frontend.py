@@ -3,7 +3,7 @@
 One :meth:`Frontend.update` runs the paper's pipeline (Sec. IV-A) on the rolling window that
 ends at the given time: motion-compensated timestamp image (kept up to date with the events
 that are new since the last update) -> moving mask -> dense LK flow ->
-DBSCAN boxes -> depth from size -> world point -> RANSAC parabola -> (optional) refit to the
+DBSCAN boxes -> the ball's box (ball_choice) -> depth from size -> world point -> RANSAC parabola -> (optional) refit to the
 bearings with gravity fixing the scale -> impact point -> median.
 """
 
@@ -14,11 +14,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from legged_catch.perception.acceptance import AcceptanceConfig, rejection_reason
+from legged_catch.perception.ball_choice import BallChoiceConfig, choose_ball
 from legged_catch.perception.ballistic_fit import BallisticFitConfig, fit_ballistic
 from legged_catch.perception.buffers import EventBuffer, ImuBuffer, PoseBuffer
 from legged_catch.perception.camera import REFERENCE_FOCAL_PX, CameraModel
 from legged_catch.perception.clustering import ClusteringConfig, ObjectBox, detect_objects
-from legged_catch.perception.depth import DepthConfig, ball_in_camera
+from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.events import EventInputError, check_transform, make_event_packet, make_imu_packet
 from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.impact import MedianImpactFilter, impact_point, impact_sigma_m
@@ -63,13 +64,14 @@ class FrontendConfig:
     flow: FlowConfig = field(default_factory=FlowConfig)
     clustering: ClusteringConfig = field(default_factory=ClusteringConfig)
     depth: DepthConfig = field(default_factory=DepthConfig)
+    ball_choice: BallChoiceConfig = field(default_factory=BallChoiceConfig)
     ransac: RansacConfig = field(default_factory=RansacConfig)
     ballistic: BallisticFitConfig = field(default_factory=BallisticFitConfig)
     throw: ThrowConfig = field(default_factory=ThrowConfig)
     acceptance: AcceptanceConfig = field(default_factory=AcceptanceConfig)
     noise_filter: NoiseFilterConfig = field(default_factory=NoiseFilterConfig)
-    # The pixel thresholds of flow, clustering and depth (filter sizes, DBSCAN gap and flow,
-    # size gate, border margin) are given at this focal length and scaled to the camera's, so
+    # The pixel thresholds of flow, clustering, depth and the ball choice (filter sizes, DBSCAN gap and flow,
+    # size gate, border margin, gate floor) are given at this focal length and scaled to the camera's, so
     # that they mean the same angles with any lens. None: use them as pixels of this camera.
     # (The segmentation's 3-7 px kernels stay pixels: they clean the image at pixel scale.)
     thresholds_at_focal_px: float | None = REFERENCE_FOCAL_PX
@@ -117,6 +119,7 @@ class Frontend:
         self.config = config
         scale = config.pixels_per_threshold_pixel
         self._flow, self._clustering, self._depth = config.flow.scaled(scale), config.clustering.scaled(scale), config.depth.scaled(scale)
+        self._ball_choice = config.ball_choice.scaled(scale)
         history_us = 4 * config.window_us
         self._events = EventBuffer()  # pushed, not yet in the timestamp image
         self._imu = ImuBuffer(history_us)
@@ -170,8 +173,8 @@ class Frontend:
         self._events.drop_before(t_end)
         self._imaged_until_us = t_end
         image = self._imager.image(t_start, t_end, self._camera_angle(np.array([t_end]))[0])
-        box_point = self._detect(image, t_start, t_end) if self._imager.n_events >= self.config.min_events else None
         T_world_camera, T_world_base = self._poses.at(t_end)
+        box_point = self._detect(image, t_start, t_end, T_world_camera) if self._imager.n_events >= self.config.min_events else None
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
         if self._throw.record(t_end, point_world, T_world_camera, self._on_published_path):
             self._forget_estimate()
@@ -188,8 +191,23 @@ class Frontend:
         """The camera's cumulative rotation (N, 3) at ``t_us``, from the gyro; zero without compensation."""
         return self._imu.angle_at(t_us) if self.config.motion_compensation else np.zeros((len(t_us), 3))
 
-    def _detect(self, image: TimestampImage, t_start: int, t_end: int) -> np.ndarray | None:
-        """Ball centre in the camera frame at ``t_end``, or None."""
+    def _in_flight(self, t_us: int) -> bool:
+        """Whether a throw is under way at ``t_us``: the ball still seen, or its published path not yet at the
+        catching plane (a ball hidden mid-flight comes back as part of its throw)."""
+        return not self._throw.ended or (self._impact_t_us is not None and t_us < self._impact_t_us)
+
+    def _predicted_ball(self, t_us: int, T_world_camera: np.ndarray) -> np.ndarray | None:
+        """Where the throw under way puts the ball at ``t_us``, in the camera frame: on its published path,
+        else at its last detection (None: no throw under way)."""
+        if not self._in_flight(t_us) or not len(self._throw):
+            return None
+        point = self._on_published_path(t_us)
+        if point is None:
+            point = self._throw.arrays().points[-1]
+        return T_world_camera[:3, :3].T @ (point - T_world_camera[:3, 3])
+
+    def _detect(self, image: TimestampImage, t_start: int, t_end: int, T_world_camera: np.ndarray) -> np.ndarray | None:
+        """Ball centre in the camera frame at ``t_end`` (the camera's pose then: ``T_world_camera``), or None."""
         config = self.config
         gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
         foreground = moving_mask(image, gyro, self._segmentation(t_end))
@@ -203,17 +221,14 @@ class Frontend:
         flow_u, flow_v = foreground_flow(previous, image.normalised_t, foreground, self._flow)
         # Boxes are found in the image's (anchor) frame and measured in the current camera.
         self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(foreground, flow_u, flow_v, self._clustering)]
-        if not self.last_boxes:
-            return None
-        return ball_in_camera(self.last_boxes[0], config.camera, config.ball_diameter, self._depth)
+        return choose_ball(self.last_boxes, self._predicted_ball(t_end, T_world_camera), config.camera, config.ball_diameter,
+                           self._depth, self._ball_choice)
 
     def _segmentation(self, t_us: int) -> SegmentationConfig:
         """The mask's settings for the update at ``t_us``: the acquisition's until the throw is
-        established (enough detections, and the ball still seen or its published path not yet at the
-        catching plane: a ball hidden mid-flight comes back as part of its throw)."""
+        established (enough detections, and still in flight)."""
         config = self.config
-        in_flight = not self._throw.ended or (self._impact_t_us is not None and t_us < self._impact_t_us)
-        if config.acquisition_segmentation is None or (len(self._throw) >= config.acquisition_detections and in_flight):
+        if config.acquisition_segmentation is None or (len(self._throw) >= config.acquisition_detections and self._in_flight(t_us)):
             return config.segmentation
         return config.acquisition_segmentation
 
