@@ -25,12 +25,10 @@ import numpy as np
 
 from legged_catch import RESOURCES_DIR, ROOT_DIR
 from legged_catch.actuators import make_actuator
-from legged_catch.eventsim.camera import CameraConfig
 from legged_catch.eventsim.simulator import SimulationConfig
 from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.__main__ import parse_args as parse_onboard_args
-from legged_catch.onboard.__main__ import (parse_positive_int, parse_positive_metres, parse_rate_hz, parse_reach_gain,
-                                           runner_config)
+from legged_catch.onboard.__main__ import parse_positive_int, parse_positive_metres, parse_rate_hz, parse_reach_gain
 from legged_catch.onboard.estimate_delay import MEASURED, parse_latency_ms
 from legged_catch.onboard.linear_policy import write_linear_policy
 from legged_catch.onboard.net_target import parse_optional_seconds
@@ -42,12 +40,11 @@ from legged_catch.onboard.transport import UdpAddress, UdpEndpoint, WireFaults
 from legged_catch.simrobot.bridge import BridgeConfig, LockstepBridge
 from legged_catch.simrobot.catch_trial import (EVENT_MODES, SPEED_BINS, TrialConfig, camera_config_for, pitch_camera,
                                                run_trial)
-from legged_catch.simrobot.in_process import InProcessEndpoint
+from legged_catch.simrobot.in_process import in_process_runner
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.reach_policy import write_reach_policy
 from legged_catch.simrobot.robot import MujocoRobot
 from legged_catch.simrobot.runner_process import RunnerProcess
-from legged_catch.simrobot.truth_estimator import TruthEstimator
 
 # Paper Table I: catch success by throw speed (22 throws in all, within 0.6 m of the net).
 TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch_throws/policy.onnx"  # the catcher (the tracker: anymal_c_catch)
@@ -213,15 +210,6 @@ def _fmt(value, pattern: str) -> str:
 
 def _exit_on_sigterm(signum, frame) -> None:
     raise SystemExit(f"stopped by signal {signum}")  # unwinds the context managers: the runner stops too
-
-
-def in_process_runner(policy_path: Path, flags: tuple[str, ...], camera: CameraConfig):
-    """The runner core in this process with the sim-only truth estimator, set up by the runner's own flags;
-    returns the bridge's endpoint, the runner and the per-throw announce hook."""
-    estimator = TruthEstimator(camera)
-    runner = OnboardRunner(OnnxPolicy(policy_path), estimator,
-                           runner_config(parse_onboard_args(["--policy", str(policy_path), *flags])))
-    return InProcessEndpoint(runner), runner, estimator.announce
 
 
 def runner_stats(runner) -> dict | None:

@@ -73,6 +73,8 @@ class TrialResult:
     rehearsal_deviation_m: float | None  # rehearsed events: largest shift of the base from its path before the latch
     rehearsal_command_gap_rad: float | None  # rehearsed: max |runner's answer - rehearsed target| at the last retraced step
     log: EpisodeLog
+    aimed: AimedThrow  # the throw as sampled (its times from the throw's start, which is robot time throw_offset_s)
+    throw_offset_s: float
 
     @property
     def aim_deviation_m(self) -> float:
@@ -211,7 +213,7 @@ def run_trial(bridge: LockstepBridge, robot: MujocoRobot, default_joint_pos: np.
     deviation = (None, None) if run.rehearsed_path is None else rehearsal_deviation(log, run.rehearsed_path, run.offset_s)
     return TrialResult(aimed.speed, (lateral, vertical), log.caught, log.crossing_distance_m, latency, error, final,
                        bool(settle.last_flags & TargetFlags.TARGET_LATCHED), *deviation,
-                       None if run.rehearsal is None else log.replay_gap_rad, log)
+                       None if run.rehearsal is None else log.replay_gap_rad, log, aimed, run.offset_s)
 
 
 def rehearse_standing(bridge: LockstepBridge, robot: MujocoRobot, duration_s: float,
