@@ -137,19 +137,18 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
     # runs only where a row-smoothed pixel passes within the Gaussian's reach (a weighted mean
     # exceeds the threshold only if one of its terms does): a few % of the region.
     taps = gaussian_taps(config.smoothing_px, config.smoothing_sigma_px)
-    rows_smoothed = np.empty(region.shape, np.float32)
-    left, top, right, bottom = smooth_and_box(normalised, x0, y0, x1, y1, taps, threshold, _BLOCK_PX, rows_smoothed)
+    passing = np.zeros(region.shape, np.uint8)
+    left, top, right, bottom = smooth_and_box(normalised, x0, y0, x1, y1, taps, threshold, _BLOCK_PX, passing)
     # Isolated pixels that pass the threshold can spread over the view while the opening keeps
     # only the blobs (the ball): its erosion runs on the box of the passing pixels, the rest of
     # the clean-up on the box of what the erosion keeps, each grown by the clean-up's reach
-    # (the second box lies inside the first).
+    # (the second box lies inside the first). The smoothed values are taken only on the box of
+    # the cleaned mask, the one part of them read downstream.
     margin = config.margin_px
     if right <= left:
         return Foreground.empty(normalised.shape)
     outer = slice(max(0, top - margin), min(region.shape[0], bottom + margin)), slice(max(0, left - margin), min(region.shape[1], right + margin))
-    smoothed = np.empty((outer[0].stop - outer[0].start, outer[1].stop - outer[1].start), np.float32)
-    smooth_columns(rows_smoothed, taps, outer[1].start, outer[0].start, outer[1].stop, outer[0].stop, smoothed)
-    eroded = erode_for_opening(np.greater(smoothed, threshold).view(np.uint8), config)
+    eroded = erode_for_opening(passing[outer], config)
     inner = _bounding_box(eroded, margin)
     if inner is None:
         return Foreground.empty(normalised.shape)
@@ -160,15 +159,21 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
     if tight is None:
         return Foreground.empty(normalised.shape)
     rows, columns = _shifted(tight, box)
-    in_outer = _shifted(tight, inner)
-    return Foreground(mask[tight], image.rho_of(smoothed[in_outer]), (x0 + columns.start, y0 + rows.start), normalised.shape)
+    smoothed = np.empty((rows.stop - rows.start, columns.stop - columns.start), np.float32)
+    smooth_box(normalised, x0, y0, x1, y1, taps, columns.start, rows.start, columns.stop, rows.stop, smoothed)
+    return Foreground(mask[tight], image.rho_of(smoothed, out=smoothed), (x0 + columns.start, y0 + rows.start), normalised.shape)
 
 
 # The Gaussian as compiled passes (numba; compiled or loaded from its cache at import). OpenCV's
 # sepFilter2D over the whole region plus a pass for the box of the passing pixels cost 0.46 ms
 # per image at 2 Mev/s; the row pass alone costs about half, and the column pass is needed only
-# near the few row-smoothed pixels that pass. No fast-math: the taps are applied in order.
+# near the few row-smoothed pixels that pass. The row-smoothed rows are kept only while the
+# column pass reads them (a ring of rows, in the cache): written out for the whole region they
+# were 1.5 MB of memory traffic per image at 2 Mev/s, and only the passing pixels (the clean-up's
+# input) and the smoothed values on the cleaned mask's box (filtered again there) are used
+# (in-pipeline A/B: the mask 10 % faster). No fast-math: the taps are applied in order.
 _BLOCK_PX = 32  # columns per block of the column pass's skip test
+_RING_ROWS = 8  # row-smoothed rows kept: the column pass reads 7 (a power of two: the index is a mask)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -180,82 +185,105 @@ def _weighted(taps, s0, s1, s2, s3, s4, s5, s6, out):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _row_pass(src, taps, dst):
-    """dst = src filtered by the 7 taps, its ends replicated."""
-    width = src.size
-    m = width - 6  # outputs whose taps all lie inside the row
-    if m > 0:
-        _weighted(taps, src[0:m], src[1 : m + 1], src[2 : m + 2], src[3 : m + 3], src[4 : m + 4], src[5 : m + 5], src[6 : m + 6], dst[3 : m + 3])
-    for e in range(6 if m > 0 else width):  # the three columns at each end (all if the row is short)
-        c = e if m <= 0 or e < 3 else m + e
-        total = np.float32(0.0)
-        for j in range(7):
-            total += taps[j] * src[min(width - 1, max(0, c + j - 3))]
-        dst[c] = total
+def _replicated(src, taps, c):
+    """The 7 taps at column c of the row ``src``, its ends replicated (the filter near the ends)."""
+    width, total = src.size, np.float32(0.0)
+    for j in range(7):
+        total += taps[j] * src[min(width - 1, max(0, c + j - 3))]
+    return total
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _column_pass(rows_smoothed, taps, r, c0, c1, out):
-    """out = the column filter at row r, columns c0:c1 (rows replicated at the edges)."""
-    last = rows_smoothed.shape[0] - 1
-    s = rows_smoothed
-    _weighted(taps, s[max(0, r - 3), c0:c1], s[max(0, r - 2), c0:c1], s[max(0, r - 1), c0:c1], s[r, c0:c1],
-              s[min(last, r + 1), c0:c1], s[min(last, r + 2), c0:c1], s[min(last, r + 3), c0:c1], out)
+def _row_pass(src, taps, c0, c1, dst):
+    """dst = src filtered by the 7 taps at the columns c0:c1, the row's ends replicated. A
+    column's value does not depend on c0, c1: the same arithmetic for a part of the row."""
+    lo, hi = max(c0, 3), min(c1, src.size - 3)  # outputs whose taps all lie inside the row
+    if hi <= lo:
+        for c in range(c0, c1):
+            dst[c - c0] = _replicated(src, taps, c)
+        return
+    _weighted(taps, src[lo - 3 : hi - 3], src[lo - 2 : hi - 2], src[lo - 1 : hi - 1], src[lo:hi], src[lo + 1 : hi + 1],
+              src[lo + 2 : hi + 2], src[lo + 3 : hi + 3], dst[lo - c0 : hi - c0])
+    for c in range(c0, lo):
+        dst[c - c0] = _replicated(src, taps, c)
+    for c in range(hi, c1):
+        dst[c - c0] = _replicated(src, taps, c)
 
 
-@numba.njit("UniTuple(i8, 4)(f4[:, ::1], i8, i8, i8, i8, f4[::1], f4, i8, f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _column_pass(ring, taps, r, last, c0, c1, out):
+    """out = the column filter at row r, columns c0:c1 (rows 0..last, replicated at the edges),
+    from the ``ring`` that holds row k at k % _RING_ROWS."""
+    m = _RING_ROWS - 1
+    _weighted(taps, ring[max(0, r - 3) & m, c0:c1], ring[max(0, r - 2) & m, c0:c1], ring[max(0, r - 1) & m, c0:c1], ring[r & m, c0:c1],
+              ring[min(last, r + 1) & m, c0:c1], ring[min(last, r + 2) & m, c0:c1], ring[min(last, r + 3) & m, c0:c1], out)
+
+
+@numba.njit("UniTuple(i8, 4)(f4[:, ::1], i8, i8, i8, i8, f4[::1], f4, i8, u1[:, ::1])", cache=True, nogil=True, error_model="numpy")
 def smooth_and_box(image: np.ndarray, x0: int, y0: int, x1: int, y1: int, taps: np.ndarray, threshold: float, block: int,
-                   rows_smoothed: np.ndarray) -> tuple[int, int, int, int]:
-    """Row-filter ``image[y0:y1, x0:x1]`` by the 7 ``taps`` into ``rows_smoothed`` (the box's
-    edges replicated: OpenCV's BORDER_REPLICATE on the box) and return (x0, y0, x1, y1), end
-    exclusive and in the box, of the pixels whose column filter exceeds ``threshold`` (x1 <= x0
-    if none). The column filter runs only on the blocks of ``block`` columns where a row within
-    its reach has a passing row-filtered pixel, three rows behind the row filter, so that each
-    row is read again while it is in the cache."""
+                   passing: np.ndarray) -> tuple[int, int, int, int]:
+    """Set to 1 the pixels of ``passing`` (zeros, shaped like the box ``image[y0:y1, x0:x1]``)
+    whose Gaussian by the 7 ``taps`` (the box's edges replicated: OpenCV's BORDER_REPLICATE on
+    the box) exceeds ``threshold``, and return their box (x0, y0, x1, y1; end exclusive, in the
+    box; x1 <= x0 if none). Rows are row-filtered into a ring; the column filter runs only on
+    the blocks of ``block`` columns where a row within its reach has a passing row-filtered
+    pixel, three rows behind the row filter."""
     height, width = y1 - y0, x1 - x0
     n_blocks = (width + block - 1) // block
-    flags = np.zeros((height, n_blocks), np.uint8)
+    flags = np.zeros((_RING_ROWS, n_blocks), np.uint8)  # per ring row: blocks with a passing pixel
     near = np.zeros(n_blocks, np.int64)  # flagged rows among those within reach of the centre row
+    ring = np.empty((_RING_ROWS, width), np.float32)
     bx0, by0, bx1, by1 = width, height, 0, 0
     column = np.empty(block, np.float32)
+    m = _RING_ROWS - 1
     for r in range(height + 3):
         if r < height:
-            row = rows_smoothed[r]
-            _row_pass(image[y0 + r, x0:x1], taps, row)
-            passing = 0
+            row = ring[r & m]
+            _row_pass(image[y0 + r, x0:x1], taps, 0, width, row)
+            in_row = 0
             for i in range(width):  # a count, which vectorises, before any search
-                passing += row[i] > threshold
-            if passing:
-                for b in range(n_blocks):
-                    part = row[b * block : min(width, (b + 1) * block)]
-                    in_block = 0
-                    for i in range(part.size):
-                        in_block += part[i] > threshold
-                    flags[r, b] = in_block > 0
-                    near[b] += in_block > 0
-        centre = r - 3  # the rows within its reach are filtered now
-        if centre - 4 >= 0:  # that row left the reach
+                in_row += row[i] > threshold
+            row_flags = flags[r & m]
+            row_flags[:] = 0
+            if in_row:  # a few pixels of the row pass: find their blocks
+                for i in range(width):
+                    if row[i] > threshold:
+                        row_flags[i // block] = 1
             for b in range(n_blocks):
-                near[b] -= flags[centre - 4, b]
+                near[b] += row_flags[b]
+        centre = r - 3  # the rows within its reach are filtered now
+        if centre - 4 >= 0:  # that row left the reach (its ring row is written next)
+            for b in range(n_blocks):
+                near[b] -= flags[(centre - 4) & m, b]
         if centre < 0:
             continue
         for b in range(n_blocks):
             if near[b] == 0:
                 continue
             c0, c1 = b * block, min(width, (b + 1) * block)
-            _column_pass(rows_smoothed, taps, centre, c0, c1, column[: c1 - c0])
+            _column_pass(ring, taps, centre, height - 1, c0, c1, column[: c1 - c0])
             for i in range(c1 - c0):
                 if column[i] > threshold:
+                    passing[centre, c0 + i] = 1
                     bx0, bx1 = min(bx0, c0 + i), max(bx1, c0 + i + 1)
                     by0, by1 = min(by0, centre), centre + 1
     return bx0, by0, bx1, by1
 
 
-@numba.njit("void(f4[:, ::1], f4[::1], i8, i8, i8, i8, f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
-def smooth_columns(rows_smoothed: np.ndarray, taps: np.ndarray, x0: int, y0: int, x1: int, y1: int, out: np.ndarray) -> None:
-    """``out`` = the column filter of ``rows_smoothed`` on the box (its rows replicated at the edges)."""
-    for r in range(y1 - y0):
-        _column_pass(rows_smoothed, taps, y0 + r, x0, x1, out[r])
+@numba.njit("void(f4[:, ::1], i8, i8, i8, i8, f4[::1], i8, i8, i8, i8, f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
+def smooth_box(image: np.ndarray, x0: int, y0: int, x1: int, y1: int, taps: np.ndarray, left: int, top: int, right: int, bottom: int,
+               out: np.ndarray) -> None:
+    """``out`` = the Gaussian of :func:`smooth_and_box` on its part left <= x < right, top <= y <
+    bottom (in the box ``image[y0:y1, x0:x1]``, whose edges are replicated): the same values."""
+    height = y1 - y0
+    ring = np.empty((_RING_ROWS, right - left), np.float32)
+    first, stop = max(0, top - 3), min(height, bottom + 3)  # the rows the column pass reads
+    for r in range(first, stop + 3):
+        if r < stop:
+            _row_pass(image[y0 + r, x0:x1], taps, left, right, ring[r & (_RING_ROWS - 1)])
+        centre = r - 3
+        if top <= centre < bottom:
+            _column_pass(ring, taps, centre, height - 1, 0, right - left, out[centre - top])
 
 
 def _bounding_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:

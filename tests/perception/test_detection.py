@@ -151,7 +151,7 @@ def test_components_are_the_bincount_means_of_the_largest_blobs():
 def test_compiled_smoothing_is_opencvs_gaussian_and_finds_the_box_of_the_passing_pixels(size):
     """The row pass, the column pass and the box of the passing pixels against cv2.sepFilter2D
     with replicated edges on a box of a larger image, at densities from none to half the pixels."""
-    from legged_catch.perception.segmentation import gaussian_taps, smooth_and_box, smooth_columns
+    from legged_catch.perception.segmentation import gaussian_taps, smooth_and_box, smooth_box
 
     rng = np.random.default_rng(4)
     taps = gaussian_taps(size, 1.0)
@@ -159,13 +159,15 @@ def test_compiled_smoothing_is_opencvs_gaussian_and_finds_the_box_of_the_passing
     for density in (0.0, 1e-4, 0.01, 0.5):
         image = np.where(rng.random((100, 150)) < density, 0.95, rng.random((100, 150)) * 0.5).astype(np.float32)
         expected = cv2.sepFilter2D(image[y0:y1, x0:x1], cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
-        rows = np.empty((y1 - y0, x1 - x0), np.float32)
-        box = smooth_and_box(image, x0, y0, x1, y1, taps, np.float32(0.8), 32, rows)
-        smoothed = np.empty_like(rows)
-        smooth_columns(rows, taps, 0, 0, x1 - x0, y1 - y0, smoothed)
+        passing = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        box = smooth_and_box(image, x0, y0, x1, y1, taps, np.float32(0.8), 32, passing)
+        smoothed = np.empty((y1 - y0, x1 - x0), np.float32)
+        smooth_box(image, x0, y0, x1, y1, taps, 0, 0, x1 - x0, y1 - y0, smoothed)
         np.testing.assert_allclose(smoothed, expected, atol=1e-6)
-        x, y, w, h = cv2.boundingRect((smoothed > np.float32(0.8)).astype(np.uint8))
+        np.testing.assert_array_equal(passing, smoothed > np.float32(0.8))
+        x, y, w, h = cv2.boundingRect(passing)
         assert box == (x, y, x + w, y + h) if w else box[2] <= box[0]
-    part = np.empty((7, 9), np.float32)  # a box of the column pass's output, rows replicated at the edges
-    smooth_columns(rows, taps, 3, y1 - y0 - 7, 12, y1 - y0, part)
-    np.testing.assert_array_equal(part, smoothed[-7:, 3:12])
+    for left, top, right, bottom in ((3, y1 - y0 - 7, 12, y1 - y0), (0, 0, 5, 4), (x1 - x0 - 2, 40, x1 - x0, 41)):
+        part = np.empty((bottom - top, right - left), np.float32)  # a part of the box: the same values (edges replicated)
+        smooth_box(image, x0, y0, x1, y1, taps, left, top, right, bottom, part)
+        np.testing.assert_array_equal(part, smoothed[top:bottom, left:right])
