@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 
@@ -72,6 +73,59 @@ def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int
     ``p`` may be {0, 1} or {-1, +1} (bool too); ``not_before_us`` is the last timestamp already
     accepted, so that a stream pushed in pieces cannot go backwards between pieces either.
     """
+    packet = _packet_of_sensor_arrays(x, y, t_us, p, width, height)
+    if packet is None:  # other dtypes, or input to reject: the checks below name the problem
+        packet = _checked_packet(x, y, t_us, p, width, height)
+    if len(packet) and not_before_us is not None and packet.t_us[0] < not_before_us:
+        raise EventInputError(f"timestamps go backwards between pushes: {not_before_us} -> {packet.t_us[0]} us")
+    return packet
+
+
+def _packet_of_sensor_arrays(x, y, t_us, p, width: int, height: int) -> EventPacket | None:
+    """The packet of contiguous arrays of the sensor's own dtypes (int16 pixels, int64 times, int8
+    or bool polarity: the simulator's, the camera's and the recordings') from compiled loops, or
+    None when the input is of other types or fails a check. The checks and conversions in numpy were about
+    15 passes over the events (0.05 ms per 10 k events)."""
+    arrays = (x, y, t_us, p)
+    if not all(isinstance(a, np.ndarray) and a.ndim == 1 and a.flags.c_contiguous for a in arrays) or (x.dtype, y.dtype, t_us.dtype) != (_INT16, _INT16, _INT64):
+        return None
+    if p.dtype not in (_INT8, _BOOL) or not x.shape == y.shape == t_us.shape == p.shape:
+        return None
+    xs, ys, signed_p = np.empty_like(x), np.empty_like(y), np.empty(p.shape, np.int8)
+    if not _copy_checked(x, y, t_us, p.view(np.int8), width, height, xs, ys, signed_p):
+        return None
+    return EventPacket(xs, ys, t_us, signed_p)
+
+
+_INT16, _INT64, _INT8, _BOOL = (np.dtype(t) for t in (np.int16, np.int64, np.int8, np.bool_))
+
+
+@numba.njit("b1(i2[::1], i2[::1], i8[::1], i1[::1], i8, i8, i2[::1], i2[::1], i1[::1])", cache=True, nogil=True)
+def _copy_checked(x, y, t_us, p, width, height, xs, ys, signed_p) -> bool:
+    """Copy the pixels into ``xs``, ``ys`` and the polarity as {-1, +1} into ``signed_p``;
+    False if a pixel lies outside the sensor, a time goes backwards or the polarity is neither
+    {0, 1} nor {-1, +1} (a bool's bytes are 0 / 1), as :func:`_checked_packet` would reject.
+    One branch-free loop per check, which vectorises."""
+    n = t_us.size
+    if n == 0:
+        return True
+    x_low, x_high, y_low, y_high = x[0], x[0], y[0], y[0]
+    for i in range(n):
+        xs[i], ys[i] = x[i], y[i]
+        x_low, x_high, y_low, y_high = min(x_low, x[i]), max(x_high, x[i]), min(y_low, y[i]), max(y_high, y[i])
+    backwards = 0
+    for i in range(1, n):
+        backwards += t_us[i] < t_us[i - 1]
+    p_low, p_high, zeros = p[0], p[0], 0
+    for i in range(n):
+        p_low, p_high, zeros = min(p_low, p[i]), max(p_high, p[i]), zeros + (p[i] == 0)
+        signed_p[i] = 2 * np.int8(p[i] > 0) - 1
+    polarity = (p_low >= 0 and p_high <= 1) or (p_low >= -1 and p_high <= 1 and zeros == 0)
+    return x_low >= 0 and x_high < width and y_low >= 0 and y_high < height and backwards == 0 and polarity
+
+
+def _checked_packet(x, y, t_us, p, width: int, height: int) -> EventPacket:
+    """:func:`make_event_packet` for any input: numpy's checks, each with its own message."""
     xs = _integral("x", _as_1d("x", x, "iuf"))
     ys = _integral("y", _as_1d("y", y, "iuf"))
     ts = np.ascontiguousarray(_integral("t_us", _as_1d("t_us", t_us, "iuf")), dtype=np.int64)
@@ -87,8 +141,6 @@ def make_event_packet(x, y, t_us, p, width: int, height: int, not_before_us: int
         if backwards.any():
             first = int(np.argmax(backwards))
             raise EventInputError(f"timestamps go backwards at index {first + 1}: {ts[first]} -> {ts[first + 1]} us")
-    if n and not_before_us is not None and ts[0] < not_before_us:
-        raise EventInputError(f"timestamps go backwards between pushes: {not_before_us} -> {ts[0]} us")
     return EventPacket(xs.astype(np.int16), ys.astype(np.int16), ts, _signed_polarity(ps))
 
 

@@ -35,6 +35,30 @@ def test_bad_events_raise(change, message):
         make_event_packet(arrays["x"], arrays["y"], arrays["t_us"], arrays["p"], 64, 48)
 
 
+@pytest.mark.parametrize("polarity", [np.int8, np.bool_])
+def test_sensor_dtypes_give_the_numpy_checks_packet_and_errors(polarity):
+    """int16 pixels, int64 times and int8 / bool polarity take the compiled checks: the same
+    packet as numpy's checks, and bad input still raises their messages."""
+    from legged_catch.perception.events import _checked_packet, _packet_of_sensor_arrays
+
+    rng = np.random.default_rng(0)
+    x, y = rng.integers(0, 64, 1000).astype(np.int16), rng.integers(0, 48, 1000).astype(np.int16)
+    t, p = np.sort(rng.integers(0, 10_000, 1000)), rng.integers(0, 2, 1000).astype(polarity)
+    compiled, checked = _packet_of_sensor_arrays(x, y, t, p, 64, 48), _checked_packet(x, y, t, p, 64, 48)
+    for name in ("x", "y", "t_us", "p"):
+        assert getattr(compiled, name).dtype == getattr(checked, name).dtype
+        np.testing.assert_array_equal(getattr(compiled, name), getattr(checked, name))
+    bad = [(dict(x=np.int16(64)), "x outside the sensor"), (dict(y=np.int16(-1)), "y outside the sensor"), (dict(t=-1), "go backwards at index 500")]
+    if polarity is np.int8:
+        bad += [(dict(p=np.int8(2)), "polarity"), (dict(p=np.int8(-1)), "polarity")]  # 2; a -1 among zeros
+    for change, message in bad:
+        arrays = dict(x=x.copy(), y=y.copy(), t=t.copy(), p=p.copy())
+        for name, value in change.items():
+            arrays[name][500] = value
+        with pytest.raises(EventInputError, match=message):
+            make_event_packet(arrays["x"], arrays["y"], arrays["t"], arrays["p"], 64, 48)
+
+
 def test_polarity_conventions_agree():
     x, y, t, _ = _events(4)
     binary = make_event_packet(x, y, t, np.array([0, 1, 1, 0]), 64, 48)
