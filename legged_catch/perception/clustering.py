@@ -176,23 +176,27 @@ def cluster_components(components: Components, config: ClusteringConfig) -> np.n
         return DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
 
 
+@numba.njit("i8[::1](b1[:, :])", cache=True, nogil=True)
 def graph_components(adjacent: np.ndarray) -> np.ndarray:
     """Connected-component label of each node of the symmetric (K, K) boolean ``adjacent``,
     numbered in the order of each component's first node (as DBSCAN and scipy number them).
-    A search over a few dozen nodes: scipy's connected_components spent about 0.1 ms per call
-    on checks and conversions, more than the rest of the clustering."""
-    labels = np.full(adjacent.shape[0], -1)
-    neighbours = [np.flatnonzero(row) for row in adjacent]
+    A compiled search over a few dozen nodes: scipy's connected_components spent about 0.1 ms
+    per call on checks and conversions, and the search in Python a microsecond per node."""
+    k = adjacent.shape[0]
+    labels, frontier = np.full(k, -1, np.int64), np.empty(k, np.int64)  # each node enters the frontier once
     count = 0
-    for start in range(labels.size):
+    for start in range(k):
         if labels[start] >= 0:
             continue
-        labels[start], frontier = count, [start]
-        while frontier:
-            for node in neighbours[frontier.pop()]:
-                if labels[node] < 0:
-                    labels[node] = count
-                    frontier.append(node)
+        labels[start], frontier[0], size = count, start, 1
+        while size:
+            size -= 1
+            node = frontier[size]
+            for other in range(k):
+                if adjacent[node, other] and labels[other] < 0:
+                    labels[other] = count
+                    frontier[size] = other
+                    size += 1
         count += 1
     return labels
 
