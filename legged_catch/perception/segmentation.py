@@ -93,12 +93,11 @@ class Foreground:
     @cached_property
     def blobs(self) -> tuple[int, np.ndarray, np.ndarray]:
         """The mask's 8-connected blobs, labelled once for the flow and the clustering: the label
-        count (background included), the labels and OpenCV's stats (x, y, w, h, area in the
-        mask). Grana's block-based labelling: 3x faster than the default on sparse masks."""
+        count (background included), the labels and the stats (x, y, w, h, area in the mask) of
+        OpenCV's ``connectedComponentsWithStats`` (:func:`label_blobs`)."""
         if self.mask.size == 0:
             return 1, np.zeros((0, 0), np.int32), np.zeros((1, 5), np.int32)
-        n_labels, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(self.mask, 8, cv2.CV_32S, cv2.CCL_GRANA)
-        return n_labels, labels, stats
+        return label_blobs(self.mask)
 
     def full_mask(self) -> np.ndarray:
         """The mask as a whole-image array (for plots and tests)."""
@@ -106,6 +105,94 @@ class Foreground:
         x0, y0 = self.origin
         full[y0 : y0 + self.mask.shape[0], x0 : x0 + self.mask.shape[1]] = self.mask
         return full
+
+
+_INT32_MAX, _INT32_MIN = np.iinfo(np.int32).max, np.iinfo(np.int32).min
+
+
+# Compiled (or loaded from numba's cache) at import. OpenCV's Grana labelling of a sparse mask
+# with a few blobs far apart (a box of 130 x 518 pixels, 400 set) took 0.15 ms, 0.1 ms per
+# update at 2 Mev/s on average: it visits and labels every pixel of the box; this visits each
+# pixel once and labels only the set ones (0.03 ms on average).
+@numba.njit("Tuple((i8, i4[:, ::1], i4[:, ::1]))(u1[:, :])", cache=True, nogil=True)
+def label_blobs(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """``cv2.connectedComponentsWithStats(mask, 8, cv2.CV_32S)`` without the centroids: the
+    label count (background included), the labels and the stats, bit for bit (tested against
+    OpenCV). Union-find over the set pixels in raster order; the blobs are then numbered as
+    OpenCV's block-based labellings number them, by the first 2 x 2 block (block rows in turn)
+    that holds a pixel of theirs (a block's pixels are all 8-connected, so it holds one blob)."""
+    height, width = mask.shape
+    labels = np.zeros((height, width), np.int32)
+    parent = np.empty((height + 1) // 2 * ((width + 1) // 2) + 1, np.int32)  # a new label's pixel has no set pixel left of or above it
+    pixels = np.empty(height * width, np.int64)  # the set pixels, in raster order
+    row_count, column_count = np.zeros(height, np.int64), np.zeros(width, np.int64)
+    n_provisional, n_set = 0, 0
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c] == 0:
+                continue
+            label = 0
+            for dr, dc in ((0, -1), (-1, -1), (-1, 0), (-1, 1)):  # the neighbours labelled before
+                rr, cc = r + dr, c + dc
+                if rr < 0 or cc < 0 or cc >= width or labels[rr, cc] == 0:
+                    continue
+                root = labels[rr, cc]
+                while parent[root] != root:
+                    root = parent[root]
+                if label == 0:
+                    label = root
+                elif root != label:  # two blobs meet: the larger root joins the smaller
+                    parent[max(root, label)] = min(root, label)
+                    label = min(root, label)
+            if label == 0:
+                n_provisional += 1
+                parent[n_provisional] = label = n_provisional
+            labels[r, c] = label
+            pixels[n_set] = r * width + c
+            n_set += 1
+            row_count[r] += 1
+            column_count[c] += 1
+    for k in range(1, n_provisional + 1):  # each label to its root (a root is its blob's smallest label)
+        root = k
+        while parent[root] != root:
+            root = parent[root]
+        parent[k] = root
+    blocks_per_row = (width + 1) // 2
+    first_block = np.full(n_provisional + 1, np.iinfo(np.int64).max, np.int64)
+    for i in range(n_set):
+        r, c = pixels[i] // width, pixels[i] % width
+        root = parent[labels[r, c]]
+        first_block[root] = min(first_block[root], (r // 2) * blocks_per_row + c // 2)
+    roots = np.array([k for k in range(1, n_provisional + 1) if parent[k] == k], np.int64)
+    order = roots[np.argsort(first_block[roots])]
+    final = np.zeros(n_provisional + 1, np.int32)
+    for i in range(order.size):
+        final[order[i]] = i + 1
+    n_labels = order.size + 1
+    low_r, low_c = np.full(n_labels, _INT32_MAX, np.int64), np.full(n_labels, _INT32_MAX, np.int64)
+    high_r, high_c = np.full(n_labels, _INT32_MIN, np.int64), np.full(n_labels, _INT32_MIN, np.int64)
+    area = np.zeros(n_labels, np.int64)
+    for i in range(n_set):
+        r, c = pixels[i] // width, pixels[i] % width
+        label = final[parent[labels[r, c]]]
+        labels[r, c] = label
+        low_r[label], low_c[label], high_r[label], high_c[label] = min(low_r[label], r), min(low_c[label], c), max(high_r[label], r), max(high_c[label], c)
+        area[label] += 1
+    for r in range(height):  # the background's box: the rows and columns with an unset pixel
+        if row_count[r] < width:
+            low_r[0], high_r[0] = min(low_r[0], r), max(high_r[0], r)
+    for c in range(width):
+        if column_count[c] < height:
+            low_c[0], high_c[0] = min(low_c[0], c), max(high_c[0], c)
+    area[0] = height * width - n_set
+    if area[0] == 0:  # no background pixel: OpenCV's stats for it (x -1, y INT_MAX, no size)
+        low_c[0], low_r[0], high_c[0], high_r[0] = -1, _INT32_MAX, -2, _INT32_MAX - 1
+    stats = np.empty((n_labels, 5), np.int32)
+    for label in range(n_labels):
+        stats[label, 0], stats[label, 1] = low_c[label], low_r[label]
+        stats[label, 2], stats[label, 3] = high_c[label] - low_c[label] + 1, high_r[label] - low_r[label] + 1
+        stats[label, 4] = area[label]
+    return n_labels, labels, stats
 
 
 def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: SegmentationConfig) -> Foreground:

@@ -171,3 +171,23 @@ def test_compiled_smoothing_is_opencvs_gaussian_and_finds_the_box_of_the_passing
         part = np.empty((bottom - top, right - left), np.float32)  # a part of the box: the same values (edges replicated)
         smooth_box(image, x0, y0, x1, y1, taps, left, top, right, bottom, part)
         np.testing.assert_array_equal(part, smoothed[top:bottom, left:right])
+
+
+def test_compiled_blob_labels_are_opencvs():
+    """Labels, count and stats of cv2.connectedComponentsWithStats (8-connected) on masks of
+    all densities, crops, odd sizes, and a mask without background."""
+    from legged_catch.perception.segmentation import label_blobs
+
+    rng = np.random.default_rng(3)
+    masks = [np.ones((5, 7), np.uint8), np.zeros((4, 3), np.uint8), np.ones((1, 9), np.uint8)]
+    for k in range(600):
+        height, width = rng.integers(1, 70, 2)
+        mask = (rng.random((height, width)) < rng.choice([0.01, 0.1, 0.4, 0.6, 0.9])).astype(np.uint8)
+        mask = cv2.dilate(mask, np.ones((3, 3), np.uint8)) if k % 3 == 0 else mask
+        masks.append(mask[1:, 2:] if k % 5 == 0 and mask.shape[0] > 1 and mask.shape[1] > 2 else mask)
+    for mask in masks:
+        n_labels, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_GRANA)
+        compiled = label_blobs(mask)
+        assert compiled[0] == n_labels
+        np.testing.assert_array_equal(compiled[1], labels)
+        np.testing.assert_array_equal(compiled[2], stats)
