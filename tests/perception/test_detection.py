@@ -191,3 +191,18 @@ def test_compiled_blob_labels_are_opencvs():
         assert compiled[0] == n_labels
         np.testing.assert_array_equal(compiled[1], labels)
         np.testing.assert_array_equal(compiled[2], stats)
+
+
+def test_hull_of_the_row_ends_is_opencvs_hull_of_all_pixels():
+    from legged_catch.perception.clustering import row_ends
+
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        height, width = rng.integers(1, 60, 2)
+        mask = (rng.random((height, width)) < rng.uniform(0.05, 0.9)).astype(np.uint8)
+        mask = cv2.dilate(mask, np.ones((int(rng.integers(1, 6)),) * 2, np.uint8))
+        ys, xs = np.nonzero(mask)
+        if not xs.size:
+            continue
+        points = np.column_stack([xs, ys]).astype(np.float32) + np.float32(rng.integers(0, 600))
+        np.testing.assert_array_equal(cv2.convexHull(row_ends(points)), cv2.convexHull(points))
