@@ -318,31 +318,37 @@ def smooth_and_box(image: np.ndarray, x0: int, y0: int, x1: int, y1: int, taps: 
     height, width = y1 - y0, x1 - x0
     n_blocks = (width + block - 1) // block
     flags = np.zeros((_RING_ROWS, n_blocks), np.uint8)  # per ring row: blocks with a passing pixel
+    n_flags = np.zeros(_RING_ROWS, np.int64)  # per ring row: how many
     near = np.zeros(n_blocks, np.int64)  # flagged rows among those within reach of the centre row
+    n_near = 0  # flags within reach: most rows have none, and then the block loops are skipped
     ring = np.empty((_RING_ROWS, width), np.float32)
     bx0, by0, bx1, by1 = width, height, 0, 0
     column = np.empty(block, np.float32)
     m = _RING_ROWS - 1
     for r in range(height + 3):
         if r < height:
-            row = ring[r & m]
+            row, row_flags = ring[r & m], flags[r & m]
             _row_pass(image[y0 + r, x0:x1], taps, 0, width, row)
             in_row = 0
             for i in range(width):  # a count, which vectorises, before any search
                 in_row += row[i] > threshold
-            row_flags = flags[r & m]
-            row_flags[:] = 0
+            if n_flags[r & m]:  # the flags of the row that left the ring
+                row_flags[:] = 0
+                n_flags[r & m] = 0
             if in_row:  # a few pixels of the row pass: find their blocks
                 for i in range(width):
-                    if row[i] > threshold:
+                    if row[i] > threshold and not row_flags[i // block]:
                         row_flags[i // block] = 1
-            for b in range(n_blocks):
-                near[b] += row_flags[b]
+                        n_flags[r & m] += 1
+                for b in range(n_blocks):
+                    near[b] += row_flags[b]
+                n_near += n_flags[r & m]
         centre = r - 3  # the rows within its reach are filtered now
-        if centre - 4 >= 0:  # that row left the reach (its ring row is written next)
+        if centre - 4 >= 0 and n_flags[(centre - 4) & m]:  # that row left the reach (its ring row is written next)
             for b in range(n_blocks):
                 near[b] -= flags[(centre - 4) & m, b]
-        if centre < 0:
+            n_near -= n_flags[(centre - 4) & m]
+        if centre < 0 or n_near == 0:
             continue
         for b in range(n_blocks):
             if near[b] == 0:
