@@ -258,7 +258,8 @@ def moving_mask(image: TimestampImage, gyro_rad_s: np.ndarray, config: Segmentat
 # column pass reads them (a ring of rows, in the cache): written out for the whole region they
 # were 1.5 MB of memory traffic per image at 2 Mev/s, and only the passing pixels (the clean-up's
 # input) and the smoothed values on the cleaned mask's box (filtered again there) are used
-# (in-pipeline A/B: the mask 10 % faster). No fast-math: the taps are applied in order.
+# (in-pipeline A/B while another process loaded the memory: the mask 10 % faster; on the quiet
+# machine about as fast). No fast-math: the taps are applied in order.
 _BLOCK_PX = 32  # columns per block of the column pass's skip test
 _RING_ROWS = 8  # row-smoothed rows kept: the column pass reads 7 (a power of two: the index is a mask)
 
