@@ -176,32 +176,49 @@ def cluster_components(components: Components, config: ClusteringConfig) -> np.n
         return DBSCAN(eps=config.eps, min_samples=config.min_samples, metric="precomputed").fit_predict(cost)
 
 
+@numba.njit("i8[::1](b1[:, :])", cache=True, nogil=True)
 def graph_components(adjacent: np.ndarray) -> np.ndarray:
     """Connected-component label of each node of the symmetric (K, K) boolean ``adjacent``,
     numbered in the order of each component's first node (as DBSCAN and scipy number them).
-    A search over a few dozen nodes: scipy's connected_components spent about 0.1 ms per call
-    on checks and conversions, more than the rest of the clustering."""
-    labels = np.full(adjacent.shape[0], -1)
-    neighbours = [np.flatnonzero(row) for row in adjacent]
+    A compiled search over a few dozen nodes: scipy's connected_components spent about 0.1 ms
+    per call on checks and conversions, and the search in Python a microsecond per node."""
+    k = adjacent.shape[0]
+    labels, frontier = np.full(k, -1, np.int64), np.empty(k, np.int64)  # each node enters the frontier once
     count = 0
-    for start in range(labels.size):
+    for start in range(k):
         if labels[start] >= 0:
             continue
-        labels[start], frontier = count, [start]
-        while frontier:
-            for node in neighbours[frontier.pop()]:
-                if labels[node] < 0:
-                    labels[node] = count
-                    frontier.append(node)
+        labels[start], frontier[0], size = count, start, 1
+        while size:
+            size -= 1
+            node = frontier[size]
+            for other in range(k):
+                if adjacent[node, other] and labels[other] < 0:
+                    labels[other] = count
+                    frontier[size] = other
+                    size += 1
         count += 1
     return labels
+
+
+@numba.njit("f4[:, ::1](f4[:, ::1])", cache=True, nogil=True)
+def row_ends(points: np.ndarray) -> np.ndarray:
+    """The first and the last of each row's points (N, 2) x, y given in raster order: their
+    convex hull is that of all the points, and OpenCV's hull of them is the same, vertex for
+    vertex (it drops points inside and on the edges: tested), at a tenth of the points (the
+    hull of a blob's every pixel cost 0.03 ms)."""
+    n = points.shape[0]
+    keep = np.zeros(n, np.bool_)
+    for i in range(n):
+        keep[i] = i == 0 or i == n - 1 or points[i, 1] != points[i - 1, 1] or points[i, 1] != points[i + 1, 1]
+    return points[keep]
 
 
 def _box(components: Components, members: np.ndarray) -> ObjectBox:
     """Rotated rect and mean motion of the components flagged in ``members``."""
     # All components in one cluster (the ball alone, most updates): no boolean gather of every pixel.
     points = components.pixel_xy if members.all() else components.pixel_xy[members[components.pixel_component]]
-    hull = cv2.convexHull(points).reshape(-1, 2)
+    hull = cv2.convexHull(row_ends(points)).reshape(-1, 2)
     (cu, cv), (w, h), angle = cv2.minAreaRect(hull)  # the points' rect: it is found on their hull
     weights = components.sizes[members]
     total = weights.sum()  # the means weighted by size as np.average takes them, without its overhead
