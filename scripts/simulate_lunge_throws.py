@@ -45,6 +45,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--out", type=Path, required=True, help="folder for the throw_<seed>.npz recordings")
     parser.add_argument("--throws-per-bin", type=int, default=10, help="throws per speed bin (bins as evaluate_catch.py's)")
     parser.add_argument("--seed", type=int, default=0, help="throw i of bin b has seed SEED * 10000 + 1000 b + i")
+    parser.add_argument("--bins", nargs="+", choices=[label for label, _, _ in SPEED_BINS], default=[label for label, _, _ in SPEED_BINS],
+                        help="speed bins to simulate (a bin's throws are the same whichever others run)")
     parser.add_argument("--aim", choices=sorted(AIMS), default="lateral", help="aim region (evaluate_catch.py's --aim)")
     parser.add_argument("--policy", type=Path, default=CATCHER, help="the catcher whose lunges the camera rides")
     args = parser.parse_args(argv)
@@ -57,7 +59,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> list[Path]:
     args = parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     metadata = OnnxPolicy(args.policy).metadata
@@ -67,9 +69,11 @@ def main(argv: list[str] | None = None) -> None:
     bridge = LockstepBridge(robot, endpoint, metadata.control_dt, NetRing(metadata.net_offset_b), BridgeConfig(answer_timeout_s=5.0))
     sim = SimulationConfig(camera=camera, throw=AIMS[args.aim])
     render = replace(sim, sampling=replace(sim.sampling, max_background_flow_px_per_sample=LUNGE_BACKGROUND_FLOW_PX))
-    started = time.perf_counter()
-    total = len(SPEED_BINS) * args.throws_per_bin
+    started, written = time.perf_counter(), []
+    total, done = len(args.bins) * args.throws_per_bin, 0
     for b, (label, speed_range, _) in enumerate(SPEED_BINS):
+        if label not in args.bins:
+            continue
         for i in range(args.throws_per_bin):
             seed = args.seed * 10_000 + b * 1000 + i
             trial = run_trial(bridge, robot, np.asarray(metadata.default_joint_pos), sim, speed_range, seed, TrialConfig(), announce, "blind")
@@ -78,9 +82,12 @@ def main(argv: list[str] | None = None) -> None:
             recording, stats = simulate_throw(render, seed, aimed=trial.aimed, ego=LoggedEgoMotion(times, poses))
             path = recording.save(args.out / f"throw_{seed:06d}.npz")
             reach = float(np.linalg.norm(poses[:, :3, 3] - poses[0, :3, 3], axis=1).max())
-            print(f"[{time.perf_counter() - started:6.0f} s] {b * args.throws_per_bin + i + 1}/{total} bin {label:>4} seed {seed}: "
+            done += 1
+            written.append(path)
+            print(f"[{time.perf_counter() - started:6.0f} s] {done}/{total} bin {label:>4} seed {seed}: "
                   f"{trial.speed:5.2f} m/s, {'caught' if trial.caught else 'missed'} with the truth, base moved up to "
                   f"{reach:.2f} m, {stats.event_count / 1e6:.1f} M events -> {path}", flush=True)
+    return written
 
 
 if __name__ == "__main__":
