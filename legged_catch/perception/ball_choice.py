@@ -64,4 +64,6 @@ def choose_ball(boxes: list[ObjectBox], predicted_camera: np.ndarray | None, cam
             point = ball_in_camera(boxes[index], camera, diameter_m, depth)
             if point is not None:
                 return point
+            if index == 0:  # the largest box, the fallback below, has just failed the depth gates
+                return None
     return ball_in_camera(boxes[0], camera, diameter_m, depth)
