@@ -23,10 +23,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from legged_catch import RESOURCES_DIR, ROOT_DIR
+from legged_catch import ROOT_DIR
 from legged_catch.actuators import make_actuator
 from legged_catch.eventsim.simulator import SimulationConfig
-from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.__main__ import parse_args as parse_onboard_args
 from legged_catch.onboard.__main__ import parse_positive_int, parse_positive_metres, parse_rate_hz, parse_reach_gain
 from legged_catch.onboard.estimate_delay import MEASURED, parse_latency_ms
@@ -38,8 +37,8 @@ from legged_catch.onboard.runner import OnboardRunner
 from legged_catch.onboard.target_strategies import TARGET_STRATEGIES
 from legged_catch.onboard.transport import UdpAddress, UdpEndpoint, WireFaults
 from legged_catch.simrobot.bridge import BridgeConfig, LockstepBridge
-from legged_catch.simrobot.catch_trial import (EVENT_MODES, SPEED_BINS, TrialConfig, camera_config_for, pitch_camera,
-                                               run_trial)
+from legged_catch.simrobot.catch_trial import (AIM_REGIONS, CATCHER_POLICY, EVENT_MODES, ROBOT_MJCF, SPEED_BINS, TrialConfig,
+                                               camera_config_for, pitch_camera, run_trial)
 from legged_catch.simrobot.in_process import in_process_runner
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.reach_policy import write_reach_policy
@@ -47,12 +46,9 @@ from legged_catch.simrobot.robot import MujocoRobot
 from legged_catch.simrobot.runner_process import RunnerProcess
 
 # Paper Table I: catch success by throw speed (22 throws in all, within 0.6 m of the net).
-TRAINED_POLICY = RESOURCES_DIR / "policies/anymal_c_catch_throws/policy.onnx"  # the catcher (the tracker: anymal_c_catch)
-MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
+TRAINED_POLICY, MJCF = CATCHER_POLICY, ROBOT_MJCF
 NET_RADIUS = NetRing().radius
 
-
-AIM_REGIONS = {"disk": ThrowConfig(), "lateral": ThrowConfig(vertical_max=0.15)}
 BOTH_AIMS = "both"
 # Answers lost on a faulty wire need no wait; one that does not come in this long (wall clock) is missed.
 ANSWER_TIMEOUT_S = 5.0

@@ -20,21 +20,17 @@ from pathlib import Path
 
 import numpy as np
 
-from legged_catch import RESOURCES_DIR
 from legged_catch.actuators import make_actuator
 from legged_catch.eventsim.ego_motion import LoggedEgoMotion
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
-from legged_catch.eventsim.throw import ThrowConfig
 from legged_catch.onboard.policy import OnnxPolicy
 from legged_catch.simrobot.bridge import BridgeConfig, LockstepBridge
-from legged_catch.simrobot.catch_trial import SPEED_BINS, TrialConfig, camera_config_for, run_trial
+from legged_catch.simrobot.catch_trial import (AIM_REGIONS, CATCHER_POLICY, ROBOT_MJCF, SPEED_BINS, TrialConfig, camera_config_for,
+                                               run_trial)
 from legged_catch.simrobot.in_process import in_process_runner
 from legged_catch.simrobot.net_ring import NetRing
 from legged_catch.simrobot.robot import MujocoRobot
 
-CATCHER = RESOURCES_DIR / "policies/anymal_c_catch_throws/policy.onnx"
-MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
-AIMS = {"disk": ThrowConfig(), "lateral": ThrowConfig(vertical_max=0.15)}  # as evaluate_catch.py's --aim
 # The live closed loop's rule (catch_trial.TrialConfig.live_background_flow_px): full frames of the static
 # scene may move this far apart while the robot lunges.
 LUNGE_BACKGROUND_FLOW_PX = 4.0
@@ -47,8 +43,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0, help="throw i of bin b has seed SEED * 10000 + 1000 b + i")
     parser.add_argument("--bins", nargs="+", choices=[label for label, _, _ in SPEED_BINS], default=[label for label, _, _ in SPEED_BINS],
                         help="speed bins to simulate (a bin's throws are the same whichever others run)")
-    parser.add_argument("--aim", choices=sorted(AIMS), default="lateral", help="aim region (evaluate_catch.py's --aim)")
-    parser.add_argument("--policy", type=Path, default=CATCHER, help="the catcher whose lunges the camera rides")
+    parser.add_argument("--aim", choices=sorted(AIM_REGIONS), default="lateral", help="aim region (evaluate_catch.py's --aim)")
+    parser.add_argument("--policy", type=Path, default=CATCHER_POLICY, help="the catcher whose lunges the camera rides")
     args = parser.parse_args(argv)
     if args.throws_per_bin < 1:
         parser.error("--throws-per-bin must be >= 1")
@@ -63,11 +59,11 @@ def main(argv: list[str] | None = None) -> list[Path]:
     args = parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     metadata = OnnxPolicy(args.policy).metadata
-    robot = MujocoRobot(MJCF, metadata.joint_names, make_actuator("net", 1, metadata.num_joints, "cpu"))
+    robot = MujocoRobot(ROBOT_MJCF, metadata.joint_names, make_actuator("net", 1, metadata.num_joints, "cpu"))
     camera = camera_config_for(robot)
     endpoint, _, announce = in_process_runner(args.policy, ("--estimate-latency-ms", "10"), camera)
     bridge = LockstepBridge(robot, endpoint, metadata.control_dt, NetRing(metadata.net_offset_b), BridgeConfig(answer_timeout_s=5.0))
-    sim = SimulationConfig(camera=camera, throw=AIMS[args.aim])
+    sim = SimulationConfig(camera=camera, throw=AIM_REGIONS[args.aim])
     render = replace(sim, sampling=replace(sim.sampling, max_background_flow_px_per_sample=LUNGE_BACKGROUND_FLOW_PX))
     started, written = time.perf_counter(), []
     total, done = len(args.bins) * args.throws_per_bin, 0

@@ -37,7 +37,8 @@ from legged_catch.eventsim.ground_truth import impact_point_in_base
 from legged_catch.eventsim.live_camera import LiveEventCamera
 from legged_catch.eventsim.recording import Recording
 from legged_catch.eventsim.simulator import SimulationConfig, crossing_time, simulate_throw
-from legged_catch.eventsim.throw import AimedThrow, BallisticThrow, sample_throw
+from legged_catch import RESOURCES_DIR
+from legged_catch.eventsim.throw import AimedThrow, BallisticThrow, ThrowConfig, sample_throw
 from legged_catch.onboard.messages import TargetFlags
 from legged_catch.simrobot.ball_view import first_view_us
 from legged_catch.simrobot.bridge import EpisodeLog, EventSource, LockstepBridge, NoEvents
@@ -45,6 +46,10 @@ from legged_catch.simrobot.robot import MujocoRobot
 
 # Paper Table I: the catch evaluation's speed bins (label, release speed range in m/s, published catch rate).
 SPEED_BINS = (("<8", (5.0, 8.0), 0.81), ("<10", (8.0, 10.0), 0.88), ("<12", (10.0, 12.0), 0.92), ("<15", (12.0, 15.0), 0.83))
+# Where the throws aim: the 0.6 m disk around the net, or its band within 0.15 m of the net's height (sideways lunges).
+AIM_REGIONS = {"disk": ThrowConfig(), "lateral": ThrowConfig(vertical_max=0.15)}
+CATCHER_POLICY = RESOURCES_DIR / "policies/anymal_c_catch_throws/policy.onnx"  # the shipped catcher (the tracker: anymal_c_catch)
+ROBOT_MJCF = RESOURCES_DIR / "robots/anymal_c/anymal_c.xml"
 
 
 @dataclass(frozen=True)
