@@ -29,6 +29,7 @@ from legged_catch.perception.acceptance import AcceptanceConfig
 from legged_catch.perception.ball_choice import BallChoiceConfig
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
+from legged_catch.perception.rim_fit import RimFitConfig
 from legged_catch.perception.depth import DepthConfig
 from legged_catch.perception.noise import NoiseFilterConfig
 from legged_catch.perception.frontend import ACQUISITION_SEGMENTATION, FrontendConfig, acquisition_segmentation
@@ -80,6 +81,7 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--median-window", type=int, default=ThrowConfig.median_window, help="published impacts the median runs over")
     gates.add_argument("--theta0", type=float, default=SegmentationConfig.theta0, help="moving-pixel threshold on rho at rest (perception/segmentation.py)")
     gates.add_argument("--open-px", type=int, default=SegmentationConfig.open_px, help="opening kernel of the moving mask, pixels")
+    gates.add_argument("--rim-fit", choices=("on", "off"), default="on" if RimFitConfig.enabled else "off", help="refine each detected ball by the circle of its rim's events (perception/rim_fit.py)")
     gates.add_argument("--ball-choice", choices=("on", "off"), default="on" if BallChoiceConfig.enabled else "off", help="prefer the box near the throw's predicted ball to the largest (perception/ball_choice.py)")
     gates.add_argument("--acquisition-open-px", type=int, default=ACQUISITION_SEGMENTATION.open_px, help="opening kernel of the mask until a throw is established, pixels (0: the mask's own; FrontendConfig.acquisition_segmentation)")
     gates.add_argument("--acquisition-detections", type=int, default=FrontendConfig.acquisition_detections, help="detections that establish a throw")
@@ -213,7 +215,8 @@ def main() -> None:
         simulate_s += time.perf_counter() - tic
         tic = time.perf_counter()
         frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px,
-                                noise_filter, throw, segmentation, ball_choice=BallChoiceConfig(enabled=args.ball_choice == "on"), **acquisition)
+                                noise_filter, throw, segmentation, ball_choice=BallChoiceConfig(enabled=args.ball_choice == "on"),
+                                rim_fit=RimFitConfig(enabled=args.rim_fit == "on"), **acquisition)
         result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:

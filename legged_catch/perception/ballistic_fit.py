@@ -45,17 +45,19 @@ class BallisticFitConfig:
     ``bearing_sigma_px``: ball-centre noise (pixels at the mean focal length). The size-based
     range's relative error is modelled as a bias shared by the throw's detections (they hold
     their sign over many windows; ``depth_bias_sigma``), estimated as a seventh unknown, plus
-    independent noise per detection: ``depth_noise_sigma`` (measured MAD 2.8 %, about 4 % std)
-    for ranges that read closer than the fit and ``depth_far_sigma`` for those that read
-    farther, since a fragment of the ball reads too small, hence too far (docs/experiments/perception.md).
+    independent noise per detection: ``depth_noise_sigma`` for ranges that read closer than the fit and
+    ``depth_far_sigma`` for those that read farther, since a fragment of the ball reads too small, hence
+    too far. The defaults are for ranges refined by the rim's events (rim_fit.py: MAD about 1 %, a rare
+    fragment left); for the mask's extent alone (``RimFitConfig(enabled=False)``: MAD about 3-4 %, a tail
+    of fragments) 0.04 and 0.12 were chosen (docs/experiments/perception.md: "Bearings and gravity", and session 20).
     The solver stops when the Gauss-Newton step left is under ``step_tolerance`` of the fit's own
     standard deviation along it (the Newton decrement), or after ``max_evaluations`` of the cost.
     """
 
     enabled: bool = True
     bearing_sigma_px: float = 1.5
-    depth_noise_sigma: float = 0.04
-    depth_far_sigma: float = 0.12  # ranges that read farther than the fit: fragments (one-sided errors)
+    depth_noise_sigma: float = 0.015
+    depth_far_sigma: float = 0.03  # ranges that read farther than the fit: fragments (one-sided errors)
     depth_bias_sigma: float = 0.02
     loss: Literal["linear", "soft_l1", "huber", "cauchy"] = "soft_l1"
     loss_scale: float = 2.0  # residuals (in sigmas) beyond which the loss grows only linearly

@@ -24,6 +24,7 @@ from legged_catch.perception.events import EventInputError, check_transform, mak
 from legged_catch.perception.flow import FlowConfig, foreground_flow
 from legged_catch.perception.impact import MedianImpactFilter, impact_point, impact_sigma_m
 from legged_catch.perception.noise import NoiseFilterConfig
+from legged_catch.perception.rim_fit import RimFitConfig, RimFitter
 from legged_catch.perception.segmentation import SegmentationConfig, moving_mask
 from legged_catch.perception.throw import Detections, ThrowConfig, ThrowTrack
 from legged_catch.perception.timestamp_image import TimestampImage, TimestampImager
@@ -65,6 +66,7 @@ class FrontendConfig:
     clustering: ClusteringConfig = field(default_factory=ClusteringConfig)
     depth: DepthConfig = field(default_factory=DepthConfig)
     ball_choice: BallChoiceConfig = field(default_factory=BallChoiceConfig)
+    rim_fit: RimFitConfig = field(default_factory=RimFitConfig)
     ransac: RansacConfig = field(default_factory=RansacConfig)
     ballistic: BallisticFitConfig = field(default_factory=BallisticFitConfig)
     throw: ThrowConfig = field(default_factory=ThrowConfig)
@@ -120,6 +122,7 @@ class Frontend:
         scale = config.pixels_per_threshold_pixel
         self._flow, self._clustering, self._depth = config.flow.scaled(scale), config.clustering.scaled(scale), config.depth.scaled(scale)
         self._ball_choice = config.ball_choice.scaled(scale)
+        self._rim = RimFitter(config.camera, config.ball_diameter, config.rim_fit.scaled(scale)) if config.rim_fit.enabled else None
         history_us = 4 * config.window_us
         self._events = EventBuffer()  # pushed, not yet in the timestamp image
         self._imu = ImuBuffer(history_us)
@@ -221,8 +224,19 @@ class Frontend:
         flow_u, flow_v = foreground_flow(previous, image.normalised_t, foreground, self._flow)
         # Boxes are found in the image's (anchor) frame and measured in the current camera.
         self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(foreground, flow_u, flow_v, self._clustering)]
-        return choose_ball(self.last_boxes, self._predicted_ball(t_end, T_world_camera), config.camera, config.ball_diameter,
-                           self._depth, self._ball_choice)
+        point = choose_ball(self.last_boxes, self._predicted_ball(t_end, T_world_camera), config.camera, config.ball_diameter,
+                            self._depth, self._ball_choice)
+        return point if point is None or self._rim is None else self._fit_rim(point, t_end, T_world_camera)
+
+    def _fit_rim(self, point: np.ndarray, t_end: int, T_world_camera: np.ndarray) -> np.ndarray:
+        """``point`` (the mask's ball, camera frame) refined by the circle of its rim's events (rim_fit.py),
+        started from the throw's detections of the window where it has them."""
+        x, y, t = self._rim.thinned(*self._imager.events_in(*self._rim.sensor_gate(point), t_end - self._rim.config.span_us))
+        angles = self._camera_angle(np.append(t, t_end))
+        track = self._throw.arrays()
+        recent = track.t_us > t_end - self.config.window_us if len(track.t_us) and not self._throw.ended else np.zeros(len(track.t_us), bool)
+        track_camera = (track.points[recent] - T_world_camera[:3, 3]) @ T_world_camera[:3, :3]
+        return self._rim.refine(point, x, y, t, angles[:-1] - angles[-1], t_end, track.t_us[recent], track_camera)
 
     def _segmentation(self, t_us: int) -> SegmentationConfig:
         """The mask's settings for the update at ``t_us``: the acquisition's until the throw is

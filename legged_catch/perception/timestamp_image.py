@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 
 from legged_catch.perception.camera import CameraModel
-from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed
+from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed, select_in_box
 from legged_catch.perception.events import EventInputError, EventPacket
 from legged_catch.perception.noise import NoiseFilterConfig, neighbour_support
 
@@ -214,6 +214,21 @@ class TimestampImager:
         # A ray of the anchor is R(turned) times itself in the end camera.
         to_camera = self._K @ rotation_matrix(turned).T @ self._canvas_K_inverse
         return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us, box)
+
+    def events_in(self, x0: int, y0: int, x1: int, y1: int, since_us: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The window's events after ``since_us`` (sensor x, y and t_us; as of the last :meth:`image`) in the
+        sensor box x0 <= x < x1, y0 <= y < y1, oldest first."""
+        parts = []
+        for batch in reversed(self._batches):
+            if batch.t_us[-1] <= since_us:
+                break
+            keep = select_in_box(batch.x, batch.y, x0, y0, x1, y1)
+            parts.append((batch.x[keep], batch.y[keep], batch.t_us[keep]))
+        if not parts:
+            return np.empty(0, np.int16), np.empty(0, np.int16), np.empty(0, np.int64)
+        x, y, t = (np.concatenate(column[::-1]) for column in zip(*parts))
+        newer = t > since_us
+        return x[newer], y[newer], t[newer]
 
     def _occupied_box(self) -> tuple[int, int, int, int]:
         """(x0, y0, x1, y1), end exclusive, that holds every event of the window (may be loose)."""

@@ -2,6 +2,8 @@
 exact bearings with gravity alone fix the whole parabola (its metric scale included); its
 compiled solver lands where scipy.optimize.least_squares does on the same objective."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.optimize import least_squares
@@ -15,6 +17,8 @@ FOCAL_PX = 593.0
 # A 6 m/s lob released 4 m in front of the robot, seen for 0.3 s by its swaying front camera.
 P0 = np.array([4.0, 0.2, 1.0])
 V0 = np.array([-5.5, -0.2, 2.5])
+# The noise model of ranges from the mask's extent alone (the rim fit off), whose shared bias this tests.
+MASK_RANGES = BallisticFitConfig(depth_noise_sigma=0.04, depth_far_sigma=0.12)
 CAMERA_LOOKING_ALONG_X = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # z forward, y down
 
 
@@ -44,7 +48,7 @@ def _impact_error(p0, v0):
 def test_bearing_fit_finds_the_impact_that_a_biased_size_misses(depth_bias):
     tau, points, rotations, cameras = _lob(depth_bias=depth_bias)
     size_only = least_squares_parabola(tau, points, GRAVITY)
-    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
+    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, MASK_RANGES)
     assert fitted is not None
     assert _impact_error(*size_only) > 0.1
     assert _impact_error(fitted.p0, fitted.v0) < 0.03
@@ -63,7 +67,7 @@ def test_gravity_fit_tolerates_pixel_noise_and_an_outlier():
     tau, points, rotations, cameras = _lob(depth_bias=0.08, bearing_noise_px=1.0, seed=1)
     points[12] += [0.0, 0.4, 0.3]  # a wrong box: 0.5 m (about 9 deg) off the arc
     size_only = least_squares_parabola(tau, points, GRAVITY)
-    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, BallisticFitConfig(enabled=True))
+    fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, MASK_RANGES)
     assert fitted is not None and _impact_error(fitted.p0, fitted.v0) < 0.05
 
 
@@ -132,7 +136,7 @@ def test_the_compiled_solver_finds_scipys_optimum_and_covariance(loss):
     tau, points, rotations, cameras = _lob(depth_bias=0.08, bearing_noise_px=1.0, seed=1)
     points[12] += [0.0, 0.4, 0.3]  # an outlier, so that the loss matters
     size_only = least_squares_parabola(tau, points, GRAVITY)
-    config = BallisticFitConfig(loss=loss)
+    config = replace(MASK_RANGES, loss=loss)
     fitted = fit_ballistic(tau, points, rotations, cameras, size_only, FOCAL_PX, config)
     p0, v0, covariance = _scipy_refit(tau, points, rotations, cameras, size_only, config)
     np.testing.assert_allclose(fitted.p0, p0, atol=1e-5)

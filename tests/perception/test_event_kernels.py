@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed
+from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed, select_in_box
 from legged_catch.perception.events import EventInputError, EventPacket, make_event_packet
 from legged_catch.perception.timestamp_image import TimestampImager, constant_rate
 
@@ -100,6 +100,33 @@ def test_imager_box_holds_every_event_and_occupancy_stays_exact():
         x0, y0, x1, y1 = image.box
         assert x0 <= columns.min() and columns.max() < x1 and y0 <= rows.min() and rows.max() < y1
         assert image.mean_of_occupied == pytest.approx(image.normalised_t[image.count > 0].mean(), rel=1e-5)
+
+
+@pytest.mark.parametrize("box", [(30, 40, 90, 100), (-5, -5, 10, 12), (300, 200, 400, 300), (50, 50, 50, 80), (60, 60, 40, 40)])
+def test_select_in_box_matches_numpy(box):
+    rng = np.random.default_rng(4)
+    x, y = rng.integers(0, 320, 5000).astype(np.int16), rng.integers(0, 240, 5000).astype(np.int16)
+    x0, y0, x1, y1 = box
+    np.testing.assert_array_equal(select_in_box(x, y, *box), np.flatnonzero((x >= x0) & (x < x1) & (y >= y0) & (y < y1)))
+
+
+def test_imager_hands_out_the_window_events_of_a_box_after_a_time():
+    """What the rim fit reads: the events still in the window, in a sensor box, newer than a time, oldest first."""
+    sensor_pixel, _ = events(20000, seed=5)
+    t_us = np.sort(np.random.default_rng(6).integers(0, 40_000, sensor_pixel.size)).astype(np.int64)
+    x, y = sensor_pixel % TEST_CAMERA.width, sensor_pixel // TEST_CAMERA.width
+    imager = TimestampImager(TEST_CAMERA)
+    angle = constant_rate(np.zeros(3), 0)
+    for t_end in range(5000, 40_001, 5000):
+        chosen = (t_us > t_end - 5000) & (t_us <= t_end)
+        imager.add(make_event_packet(x[chosen], y[chosen], t_us[chosen], np.ones(chosen.sum()), TEST_CAMERA.width, TEST_CAMERA.height), angle)
+        imager.image(t_end - 20_000, t_end, np.zeros(3))
+    got_x, got_y, got_t = imager.events_in(100, 50, 180, 120, 28_000)
+    expected = (t_us > 28_000) & (x >= 100) & (x < 180) & (y >= 50) & (y < 120)
+    np.testing.assert_array_equal(got_t, t_us[expected])
+    np.testing.assert_array_equal(got_x, x[expected])
+    np.testing.assert_array_equal(got_y, y[expected])
+    assert imager.events_in(100, 50, 180, 120, 40_000)[2].size == 0
 
 
 def test_events_outside_the_sensor_are_refused_and_leave_the_image_unchanged():

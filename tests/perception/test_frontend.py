@@ -7,6 +7,7 @@ import pytest
 
 from legged_catch.perception import Frontend
 from legged_catch.perception.ballistic_fit import BallisticFitConfig
+from legged_catch.perception.rim_fit import RimFitConfig
 from legged_catch.perception.segmentation import SegmentationConfig
 from legged_catch.perception.synthetic import simulate_events
 from legged_catch.perception.throw import ThrowConfig
@@ -106,7 +107,21 @@ def test_acquisition_segmentation_is_used_until_the_throw_is_established(sideway
     assert _first_detection_us(finer) <= _first_detection_us(plain)
     assert len(finer[max(finer)].detections) > 10 and finer[max(finer)].impact_point_base is not None
     default = feed(Frontend(test_frontend_config()), scene, events)
-    assert np.linalg.norm(default[max(default)].impact_point_base - _true_impact()[0]) < 0.2  # measured 0.150 m
+    assert np.linalg.norm(default[max(default)].impact_point_base - _true_impact()[0]) < 0.2  # measured 0.019 m (the rim fit off: 0.150 m)
+
+
+def test_the_rim_fit_reads_the_small_ball_to_centimetres(sideways_throw):
+    """The 12 px ball reads 7 % near from its mask; its rim's events give the range, and the impact, to about
+    a centimetre (measured: median 0.015 m over the published estimates, final 0.019 m; off: 0.143, 0.150 m)."""
+    scene, events = sideways_throw
+    truth = _true_impact()[0]
+    errors = {}
+    for name, overrides in (("rim", {}), ("mask", dict(rim_fit=RimFitConfig(enabled=False), ballistic=BallisticFitConfig(depth_noise_sigma=0.04, depth_far_sigma=0.12)))):
+        estimates = feed(Frontend(test_frontend_config(**overrides)), scene, events)
+        published = [e.impact_point_base for e in estimates.values() if e.impact_point_base is not None]
+        errors[name] = np.median(np.linalg.norm(np.array(published) - truth, axis=1)), np.linalg.norm(published[-1] - truth)
+    assert errors["rim"][0] < 0.04 and errors["rim"][1] < 0.05, errors
+    assert errors["mask"][0] > 0.1, errors  # what the rim fit removes
 
 
 def test_acquisition_settings_are_checked():

@@ -1,0 +1,118 @@
+"""The ball's circle from its rim's events: the mixture fit, and the refinement of a detected ball."""
+
+import math
+
+import numpy as np
+import pytest
+
+from legged_catch.perception.camera import CameraModel
+from legged_catch.perception.rim_fit import RimFitConfig, RimFitter, fit_moving_circle
+
+CAMERA = CameraModel(640, 480, 590.0, 590.0, 320.0, 240.0)
+DIAMETER = 0.10
+CONFIG = RimFitConfig()
+SIGMAS = np.asarray(CONFIG.rim_sigmas_px)
+
+
+def mixture_events(rng, truth, n_rim=600, n_inside=600, n_background=60, gate=20.0, rim_noise_px=0.2):
+    """Events of a moving circle (cx, cy, vx, vy, r, rdot; px and ms) over 35 ms: its rim (with noise), its
+    inside (the ball's texture) and the background of the gate."""
+    cx, cy, vx, vy, r, rdot = truth
+    tau = rng.uniform(-35.0, 0.0, n_rim + n_inside)
+    angle = rng.uniform(0.0, 2.0 * np.pi, tau.size)
+    radius = r + rdot * tau
+    distance = np.r_[radius[:n_rim] + rng.normal(0.0, rim_noise_px, n_rim), radius[n_rim:] * np.sqrt(rng.uniform(0.0, 1.0, n_inside))]
+    points = np.column_stack([cx + vx * tau + distance * np.cos(angle), cy + vy * tau + distance * np.sin(angle)])
+    background = rng.uniform(-gate, gate, (n_background, 2))
+    return np.vstack([points, background]), np.r_[tau, rng.uniform(-35.0, 0.0, n_background)]
+
+
+def test_mixture_fit_finds_the_rim_inside_texture_and_background():
+    rng = np.random.default_rng(0)
+    truth = np.array([0.6, -0.4, 0.08, -0.05, 7.0, 0.03])
+    points, tau = mixture_events(rng, truth)
+    start = np.array([0.0, 0.0, 0.0, 0.0, 6.3, 0.0])  # the mask's ball: a pixel off, its size 10 % small
+    q, rim_weight = fit_moving_circle(points, tau, start, math.pi * 20.0**2, SIGMAS, CONFIG.gauss_newton_steps)
+    assert abs(q[4] / truth[4] - 1) < 0.01
+    assert np.hypot(*(q[:2] - truth[:2])) < 0.1
+    assert np.hypot(*(q[2:4] - truth[2:4])) < 0.01
+    assert 0.3 < rim_weight < 0.6  # 600 of 1260 events are the rim's
+
+
+def test_a_plain_least_squares_circle_would_read_the_texture_as_a_smaller_ball():
+    """Why the mixture: the mean distance of all events from the centre is well inside the rim."""
+    rng = np.random.default_rng(1)
+    truth = np.array([0.0, 0.0, 0.0, 0.0, 7.0, 0.0])
+    points, _ = mixture_events(rng, truth, n_background=0)
+    assert np.hypot(*points.T).mean() < 0.85 * truth[4]
+
+
+def render_ball_events(rng, centre_px, velocity_px_ms, radius_px, radius_rate_px_ms, t_end_us, window_us=35_000, texture_events=800):
+    """Sensor events (x, y, t) of a disc moving over pixel centres: one event whenever the rim crosses a
+    pixel centre (sampled every 0.1 ms), plus texture events at pixels inside the disc."""
+    times = np.arange(t_end_us - window_us, t_end_us + 1, 100)
+    tau = (times - t_end_us) * 1e-3
+    v, u = np.mgrid[0 : CAMERA.height, 0 : CAMERA.width]
+    x0, y0 = int(centre_px[0]) - 30, int(centre_px[1]) - 30
+    u, v = u[y0 : y0 + 60, x0 : x0 + 60], v[y0 : y0 + 60, x0 : x0 + 60]
+    events = []
+    inside_before = None
+    for t, s in zip(times, tau):
+        cx, cy = centre_px[0] + velocity_px_ms[0] * s, centre_px[1] + velocity_px_ms[1] * s
+        inside = (u - cx) ** 2 + (v - cy) ** 2 < (radius_px + radius_rate_px_ms * s) ** 2
+        if inside_before is not None:
+            for row, column in zip(*np.nonzero(inside != inside_before)):
+                events.append((u[row, column], v[row, column], t))
+            covered = np.argwhere(inside)
+            for row, column in covered[rng.integers(0, len(covered), texture_events // len(times) + 1)]:
+                events.append((u[row, column], v[row, column], t))
+        inside_before = inside
+    x, y, t = (np.array(column) for column in zip(*events))
+    return x.astype(np.int16), y.astype(np.int16), t.astype(np.int64)
+
+
+def test_refine_recovers_the_range_of_a_ball_the_mask_read_8_percent_far():
+    """On an exact rim the 0.35 px rim model reads the radius a little small (range +2.0-2.5 % on three seeds):
+    the bound is 3 %, against the mask's 8 %."""
+    rng = np.random.default_rng(2)
+    ball = np.array([0.3, -0.1, 4.0])  # camera frame, m
+    true_range = float(np.linalg.norm(ball))
+    radius_px = CAMERA.focal_length * math.tan(math.asin(0.5 * DIAMETER / true_range))
+    centre = CAMERA.K @ (ball / ball[2])
+    t_end = 100_000
+    x, y, t = render_ball_events(rng, centre[:2], (0.15, 0.05), radius_px, 0.02, t_end)
+    fitter = RimFitter(CAMERA, DIAMETER, RimFitConfig())
+    detected = ball / true_range * (1.08 * true_range) + np.array([0.002, 0.0, 0.0])  # 8 % far, about 0.3 px aside
+    x0, y0, x1, y1 = fitter.sensor_gate(detected)
+    inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+    refined = fitter.refine(detected, x[inside], y[inside], t[inside], np.zeros((inside.sum(), 3)), t_end, np.empty(0, np.int64), np.empty((0, 3)))
+    assert fitter.n_refined == 1
+    assert abs(np.linalg.norm(refined) / true_range - 1) < 0.03
+    bearing_error_px = CAMERA.focal_length * np.linalg.norm(refined / np.linalg.norm(refined) - ball / true_range)
+    assert bearing_error_px < 0.5
+
+
+def test_refine_keeps_the_mask_ball_without_enough_events():
+    fitter = RimFitter(CAMERA, DIAMETER, RimFitConfig())
+    point = np.array([0.0, 0.0, 3.0])
+    few = np.full(5, 320, np.int16)
+    kept = fitter.refine(point, few, few - 80, np.arange(5, dtype=np.int64) * 1000, np.zeros((5, 3)), 5000, np.empty(0, np.int64), np.empty((0, 3)))
+    assert kept is point and fitter.n_kept == 1
+
+
+@pytest.mark.parametrize("bad, message", [
+    (dict(gate_radii=0.0), "gate_radii"),
+    (dict(rim_sigmas_px=()), "rim_sigmas_px"),
+    (dict(rim_sigmas_px=(1.0, float("nan"))), "rim_sigmas_px"),
+    (dict(radius_ratio_range=(1.2, 1.4)), "radius_ratio_range"),
+    (dict(min_events=2), "min_events"),
+])
+def test_config_refuses_bad_values(bad, message):
+    with pytest.raises(ValueError, match=message):
+        RimFitConfig(**bad)
+
+
+def test_margins_scale_with_the_lens_and_the_rim_widths_do_not():
+    scaled = RimFitConfig().scaled(0.5)
+    assert scaled.gate_margin_px == 3.0 and scaled.centre_shift_margin_px == 1.0
+    assert scaled.rim_sigmas_px == RimFitConfig().rim_sigmas_px
