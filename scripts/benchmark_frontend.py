@@ -25,7 +25,8 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from legged_catch.perception import CameraModel, Frontend, FrontendConfig  # noqa: E402
-from legged_catch.perception.ballistic_fit import BallisticFitConfig  # noqa: E402
+from legged_catch.perception.ballistic_fit import MASK_RANGE_NOISE, BallisticFitConfig  # noqa: E402
+from legged_catch.perception.rim_fit import RimFitConfig  # noqa: E402
 from legged_catch.perception.synthetic import SyntheticScene, simulate_events  # noqa: E402
 
 
@@ -37,6 +38,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--duration-s", type=float, default=0.25, help="simulated stream length")
     parser.add_argument("--gyro", type=float, nargs=3, default=[0.05, 0.12, 0.03], help="camera rate (rad/s, camera frame): body sway")
     parser.add_argument("--gravity-fit", choices=("on", "off"), default="on" if BallisticFitConfig.enabled else "off", help="refit to the bearings with gravity (perception/ballistic_fit.py)")
+    parser.add_argument("--rim-fit", choices=("on", "off"), default="on" if RimFitConfig.enabled else "off", help="refine each detection by its rim's events (perception/rim_fit.py)")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
     parser.add_argument("--scale", type=float, default=1.0, help="camera resolution relative to 640x480 (small for a quick check)")
     return parser.parse_args(argv)
@@ -74,7 +76,7 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float,
     return streams[min(streams)]
 
 
-def time_updates(events, window_us: int, step_us: int, camera: CameraModel, gravity_fit: bool):
+def time_updates(events, window_us: int, step_us: int, camera: CameraModel, gravity_fit: bool, rim_fit: bool = RimFitConfig.enabled):
     """Per-step wall and CPU time (s) of push_events + update over ``events``, and per step
     whether that update detected the ball itself (its window gave a new detection).
 
@@ -84,7 +86,9 @@ def time_updates(events, window_us: int, step_us: int, camera: CameraModel, grav
     the ball was last seen, so a non-empty list does not mean the ball was found in this window.
     """
     x, y, t, p = events.x, events.y, events.t_us, events.p
-    frontend = Frontend(FrontendConfig(camera=camera, window_us=window_us, ballistic=BallisticFitConfig(enabled=gravity_fit)))
+    range_noise = {} if rim_fit else MASK_RANGE_NOISE  # without the rim fit, the mask's ranges and their noise model
+    frontend = Frontend(FrontendConfig(camera=camera, window_us=window_us, ballistic=BallisticFitConfig(enabled=gravity_fit, **range_noise),
+                                       rim_fit=RimFitConfig(enabled=rim_fit)))
     frontend.push_pose(0, np.eye(4), np.eye(4))
     wall, cpu, detected = [], [], []
     last_point = None
@@ -125,7 +129,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         events = make_stream(args, camera, rate * 1e6, probes)
         print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         for window_ms in args.windows_ms:
-            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(step_ms * 1e3), camera, args.gravity_fit == "on")
+            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(step_ms * 1e3), camera, args.gravity_fit == "on", args.rim_fit == "on")
             row = {
                 "rate_mev_s": events.rate_ev_s / 1e6, "window_ms": window_ms, "events_per_window": events.rate_ev_s * window_ms * 1e-3,
                 "cpu_median_ms": np.median(cpu) * 1e3, "cpu_p95_ms": np.percentile(cpu, 95) * 1e3,

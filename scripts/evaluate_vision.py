@@ -27,7 +27,7 @@ from legged_catch.eventsim.event_model import EventModelConfig
 from legged_catch.eventsim.simulator import SimulationConfig, simulate_throw
 from legged_catch.perception.acceptance import AcceptanceConfig
 from legged_catch.perception.ball_choice import BallChoiceConfig
-from legged_catch.perception.ballistic_fit import BallisticFitConfig
+from legged_catch.perception.ballistic_fit import MASK_RANGE_NOISE, BallisticFitConfig
 from legged_catch.perception.recorded import frontend_for
 from legged_catch.perception.rim_fit import RimFitConfig
 from legged_catch.perception.depth import DepthConfig
@@ -66,8 +66,10 @@ def parse_args() -> argparse.Namespace:
     gravity = parser.add_argument_group("gravity refit (perception/ballistic_fit.py)")
     gravity.add_argument("--gravity-fit", choices=("on", "off"), default="on" if BallisticFitConfig.enabled else "off", help="refit the parabola to the bearings, gravity fixing the scale")
     gravity.add_argument("--bearing-sigma-px", type=float, default=BallisticFitConfig.bearing_sigma_px, help="box-centre noise in pixels")
-    gravity.add_argument("--depth-noise-sigma", type=float, default=BallisticFitConfig.depth_noise_sigma, help="independent relative noise of each size-based range")
-    gravity.add_argument("--depth-far-sigma", type=float, default=BallisticFitConfig.depth_far_sigma, help="relative noise of ranges that read farther than the fit")
+    gravity.add_argument("--depth-noise-sigma", type=float, default=None, help="independent relative noise of each size-based range "
+                         f"(default {BallisticFitConfig.depth_noise_sigma}, with --rim-fit off {MASK_RANGE_NOISE['depth_noise_sigma']})")
+    gravity.add_argument("--depth-far-sigma", type=float, default=None, help="relative noise of ranges that read farther than the fit "
+                         f"(default {BallisticFitConfig.depth_far_sigma}, with --rim-fit off {MASK_RANGE_NOISE['depth_far_sigma']})")
     gravity.add_argument("--depth-bias-sigma", type=float, default=BallisticFitConfig.depth_bias_sigma, help="prior on the relative size bias shared by a throw's detections")
     gravity.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy"), default=BallisticFitConfig.loss, help="robust loss of the refit")
     gates = parser.add_argument_group("publication gates (perception/acceptance.py) and the size gate")
@@ -81,7 +83,7 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--median-window", type=int, default=ThrowConfig.median_window, help="published impacts the median runs over")
     gates.add_argument("--theta0", type=float, default=SegmentationConfig.theta0, help="moving-pixel threshold on rho at rest (perception/segmentation.py)")
     gates.add_argument("--open-px", type=int, default=SegmentationConfig.open_px, help="opening kernel of the moving mask, pixels")
-    gates.add_argument("--rim-fit", choices=("on", "off"), default="on" if RimFitConfig.enabled else "off", help="refine each detected ball by the circle of its rim's events (perception/rim_fit.py)")
+    gates.add_argument("--rim-fit", choices=("on", "off"), default="on" if RimFitConfig.enabled else "off", help="refine each detected ball by the circle of its rim's events (perception/rim_fit.py); off also takes the mask's range noise model unless --depth-*-sigma are given")
     gates.add_argument("--ball-choice", choices=("on", "off"), default="on" if BallChoiceConfig.enabled else "off", help="prefer the box near the throw's predicted ball to the largest (perception/ball_choice.py)")
     gates.add_argument("--acquisition-open-px", type=int, default=ACQUISITION_SEGMENTATION.open_px, help="opening kernel of the mask until a throw is established, pixels (0: the mask's own; FrontendConfig.acquisition_segmentation)")
     gates.add_argument("--acquisition-detections", type=int, default=FrontendConfig.acquisition_detections, help="detections that establish a throw")
@@ -188,8 +190,10 @@ def main() -> None:
     if args.throws_per_cell < 1:
         raise SystemExit("--throws-per-cell must be at least 1")
     cells = PAPER_TABLE
-    ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px,
-                                   depth_noise_sigma=args.depth_noise_sigma, depth_far_sigma=args.depth_far_sigma, depth_bias_sigma=args.depth_bias_sigma, loss=args.loss)
+    range_noise = {**({} if args.rim_fit == "on" else MASK_RANGE_NOISE),
+                   **{name: value for name, value in (("depth_noise_sigma", args.depth_noise_sigma), ("depth_far_sigma", args.depth_far_sigma)) if value is not None}}
+    ballistic = BallisticFitConfig(enabled=args.gravity_fit == "on", bearing_sigma_px=args.bearing_sigma_px, depth_bias_sigma=args.depth_bias_sigma,
+                                   loss=args.loss, **range_noise)
     acceptance = AcceptanceConfig(min_inliers=args.min_inliers, min_span_s=args.min_span_s, early_max_impact_sigma_m=args.early_max_impact_sigma_m,
                                   early_min_inliers=args.early_min_inliers, early_min_span_s=args.early_min_span_s)
     noise_filter = NoiseFilterConfig(min_support=args.noise_filter_support)

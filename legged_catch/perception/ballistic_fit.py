@@ -49,7 +49,7 @@ class BallisticFitConfig:
     ``depth_far_sigma`` for those that read farther, since a fragment of the ball reads too small, hence
     too far. The defaults are for ranges refined by the rim's events (rim_fit.py: MAD about 1 %, a rare
     fragment left); for the mask's extent alone (``RimFitConfig(enabled=False)``: MAD about 3-4 %, a tail
-    of fragments) 0.04 and 0.12 were chosen (docs/experiments/perception.md: "Bearings and gravity", and session 20).
+    of fragments) ``MASK_RANGE_NOISE`` (docs/experiments/perception.md: "Bearings and gravity", and session 20).
     The solver stops when the Gauss-Newton step left is under ``step_tolerance`` of the fit's own
     standard deviation along it (the Newton decrement), or after ``max_evaluations`` of the cost.
     """
@@ -73,6 +73,10 @@ class BallisticFitConfig:
             raise ValueError(f"loss must be one of {', '.join(LOSSES)}, got {self.loss!r}")
         if self.max_evaluations < 1:
             raise ValueError(f"max_evaluations must be >= 1, got {self.max_evaluations}")
+
+
+# The range noise model for sizes read from the mask alone (RimFitConfig(enabled=False)): BallisticFitConfig(**MASK_RANGE_NOISE).
+MASK_RANGE_NOISE = {"depth_noise_sigma": 0.04, "depth_far_sigma": 0.12}
 
 
 class BallisticFit(NamedTuple):

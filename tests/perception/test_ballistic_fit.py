@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from legged_catch.perception.ballistic_fit import BallisticFitConfig, fit_ballistic
+from legged_catch.perception.ballistic_fit import MASK_RANGE_NOISE, BallisticFitConfig, fit_ballistic
 from legged_catch.perception.impact import impact_point
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, Trajectory, least_squares_parabola
 
@@ -18,7 +18,7 @@ FOCAL_PX = 593.0
 P0 = np.array([4.0, 0.2, 1.0])
 V0 = np.array([-5.5, -0.2, 2.5])
 # The noise model of ranges from the mask's extent alone (the rim fit off), whose shared bias this tests.
-MASK_RANGES = BallisticFitConfig(depth_noise_sigma=0.04, depth_far_sigma=0.12)
+MASK_RANGES = BallisticFitConfig(**MASK_RANGE_NOISE)
 CAMERA_LOOKING_ALONG_X = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # z forward, y down
 
 

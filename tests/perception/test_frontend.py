@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from legged_catch.perception import Frontend
-from legged_catch.perception.ballistic_fit import BallisticFitConfig
+from legged_catch.perception.ballistic_fit import MASK_RANGE_NOISE, BallisticFitConfig
 from legged_catch.perception.rim_fit import RimFitConfig
 from legged_catch.perception.segmentation import SegmentationConfig
 from legged_catch.perception.synthetic import simulate_events
@@ -116,7 +116,7 @@ def test_the_rim_fit_reads_the_small_ball_to_centimetres(sideways_throw):
     scene, events = sideways_throw
     truth = _true_impact()[0]
     errors = {}
-    for name, overrides in (("rim", {}), ("mask", dict(rim_fit=RimFitConfig(enabled=False), ballistic=BallisticFitConfig(depth_noise_sigma=0.04, depth_far_sigma=0.12)))):
+    for name, overrides in (("rim", {}), ("mask", dict(rim_fit=RimFitConfig(enabled=False), ballistic=BallisticFitConfig(**MASK_RANGE_NOISE)))):
         estimates = feed(Frontend(test_frontend_config(**overrides)), scene, events)
         published = [e.impact_point_base for e in estimates.values() if e.impact_point_base is not None]
         errors[name] = np.median(np.linalg.norm(np.array(published) - truth, axis=1)), np.linalg.norm(published[-1] - truth)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from legged_catch.perception import Frontend
-from legged_catch.perception.ballistic_fit import BallisticFitConfig
+from legged_catch.perception.ballistic_fit import MASK_RANGE_NOISE, BallisticFitConfig
 from legged_catch.perception.rim_fit import RimFitConfig
 from legged_catch.perception.synthetic import simulate_events
 from tests.perception.reference_runs import REFERENCE_PATH, THROWS, feed, run_summary, test_frontend_config, throw_scene
@@ -24,7 +24,7 @@ IMPACT_MEDIAN_TOLERANCE_M = 0.05  # over the updates where both publish one
 DETECTION_MEDIAN_TOLERANCE_M = 0.25
 MIN_SHARED_DETECTIONS = 0.8  # of the updates where either run found the ball
 # The mask's ranges and their noise model, as in the reference.
-MASK_RANGES = dict(rim_fit=RimFitConfig(enabled=False), ballistic=BallisticFitConfig(depth_noise_sigma=0.04, depth_far_sigma=0.12))
+MASK_RANGES = dict(rim_fit=RimFitConfig(enabled=False), ballistic=BallisticFitConfig(**MASK_RANGE_NOISE))
 
 
 def compare(summary: dict, reference: dict) -> dict[str, float]:
