@@ -8,11 +8,11 @@ space and time. Seen in a virtual pinhole turned to the ball (where a sphere ima
 events lie on or inside the circle of centre ``c + v tau`` and radius ``r + rdot tau`` (``tau``: time
 before the window's end): a sharp rim, the spinning ball's texture inside, and a few background events.
 A mixture of the three (the rim a Gaussian across the circle, the inside uniform over the disc, the
-background uniform over the gate) is fitted by expectation-maximisation, each maximisation a few
-Gauss-Newton steps on the rim's weighted distances, with the rim's width annealed from a pixel down. The
-fit starts from the throw's own track where it has one (the line through its detections of the window),
-which it needs: a circle fitted from the detection alone often settles on the wrong rim (measured on the
-fast tuning throws: size MAD 2.7 % from the detection, 0.9 % from the track, against 3.9 % for the mask;
+background uniform over the gate) is fitted by expectation-maximisation, each maximisation a Gauss-Newton
+step on the rim's weighted distances, with the rim's width annealed from a pixel down. The fit starts from
+the throw's own track where it has one (the line through its detections of the window), which it needs: a
+circle fitted from the detection alone often settles on the wrong rim (the probe on the fast tuning throws,
+detections 4-8: size MAD 2.7 % from the detection, 0.9 % from the track, against 3.9 % for the mask;
 docs/experiments/perception.md, session 20).
 """
 
