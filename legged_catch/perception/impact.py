@@ -10,25 +10,10 @@ from __future__ import annotations
 import math
 from collections import deque
 
+import numba
 import numpy as np
 
 from legged_catch.perception.trajectory import GRAVITY_WORLD_M_S2, Trajectory
-
-
-def _in_base(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """p0, v0 and gravity in the base frame, and the catching plane's normal ``e_y x g`` there."""
-    R_wb, t_wb = T_world_base[:3, :3], T_world_base[:3, 3]
-    gravity = R_wb.T @ np.asarray(gravity_world, dtype=float)
-    normal = np.array([gravity[2], 0.0, -gravity[0]])  # (0, 1, 0) x g
-    return R_wb.T @ (trajectory.p0 - t_wb), R_wb.T @ trajectory.v0, gravity, normal
-
-
-def _crossing_time(p0: np.ndarray, v0: np.ndarray, normal: np.ndarray) -> float | None:
-    """Seconds after t0 at which the base-frame parabola meets the plane; None if it runs parallel."""
-    approach = float(normal @ v0)
-    if abs(approach) < 1e-9 * max(1.0, math.sqrt(normal @ normal) * math.sqrt(v0 @ v0)):
-        return None
-    return -float(normal @ p0) / approach
 
 
 def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2) -> tuple[np.ndarray, float] | None:
@@ -36,11 +21,10 @@ def impact_point(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world
 
     None when the ball moves parallel to the plane (no crossing).
     """
-    p0, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
-    t_imp = _crossing_time(p0, v0, normal)
-    if t_imp is None:
+    out = np.empty(5)
+    if not _impact(*_kernel_inputs(trajectory, T_world_base, gravity_world), _NO_COVARIANCE, out):
         return None
-    return p0 + v0 * t_imp + 0.5 * gravity * t_imp**2, t_imp
+    return out[:3], float(out[3])
 
 
 def impact_sigma_m(trajectory: Trajectory, covariance: np.ndarray, T_world_base: np.ndarray, gravity_world=GRAVITY_WORLD_M_S2) -> float | None:
@@ -50,16 +34,63 @@ def impact_sigma_m(trajectory: Trajectory, covariance: np.ndarray, T_world_base:
     Linearised with the closed form's Jacobian: with ``t = -(n.p) / (n.v)`` and the impact
     ``x = p + v t + g t^2 / 2``, ``dx = dp + t dv + (v + g t) dt`` and
     ``dt = -(n.dp + t n.dv) / (n.v)`` (base frame; the world's ``dp0, dv0`` turn by R_wb^T)."""
-    p0, v0, gravity, normal = _in_base(trajectory, T_world_base, gravity_world)
-    t_imp = _crossing_time(p0, v0, normal)
-    if t_imp is None:
-        return None
-    dt_dp = -normal / float(normal @ v0)
-    velocity = v0 + gravity * t_imp
-    d_position = np.eye(3) + np.outer(velocity, dt_dp)
-    R_bw = T_world_base[:3, :3].T
-    jacobian = np.hstack([d_position @ R_bw, t_imp * d_position @ R_bw])
-    return float(np.sqrt(max(0.0, np.trace(jacobian @ covariance @ jacobian.T))))
+    covariance = np.asarray(covariance, dtype=float)
+    if covariance.shape != (6, 6):
+        raise ValueError(f"covariance must be (6, 6), got {covariance.shape}")
+    out = np.empty(5)
+    return float(out[4]) if _impact(*_kernel_inputs(trajectory, T_world_base, gravity_world), covariance, out) else None
+
+
+_NO_COVARIANCE = np.zeros((0, 0))
+
+
+def _kernel_inputs(trajectory: Trajectory, T_world_base: np.ndarray, gravity_world) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """p0, v0, the base pose and gravity as the kernel takes them (float64 arrays)."""
+    return (np.asarray(trajectory.p0, dtype=float).reshape(3), np.asarray(trajectory.v0, dtype=float).reshape(3),
+            np.asarray(T_world_base, dtype=float), np.asarray(gravity_world, dtype=float).reshape(3))
+
+
+# Compiled (or loaded from numba's cache) at import: in numpy the base-frame vectors, the crossing
+# and the Jacobian were about 25 small-array calls (in the frontend 0.035 ms per impact point and
+# 0.09 ms per sigma, stage timers at 2 Mev/s; compiled 4-5 us a call, most of it the call itself).
+@numba.njit("b1(f8[:], f8[:], f8[:, :], f8[:], f8[:, :], f8[::1])", cache=True, nogil=True)
+def _impact(p0_world: np.ndarray, v0_world: np.ndarray, T_world_base: np.ndarray, gravity_world: np.ndarray, covariance: np.ndarray,
+            out: np.ndarray) -> bool:
+    """Whether the parabola crosses the plane; if so, writes the base frame's impact point into
+    ``out[:3]``, its time after t0 into ``out[3]`` and, for a (6, 6) ``covariance`` (else
+    (0, 0)), the impact's standard deviation into ``out[4]``."""
+    p, v, g = np.empty(3), np.empty(3), np.empty(3)
+    for a in range(3):  # R_wb^T (world vector); p0 relative to the base origin
+        p[a] = v[a] = g[a] = 0.0
+        for k in range(3):
+            p[a] += T_world_base[k, a] * (p0_world[k] - T_world_base[k, 3])
+            v[a] += T_world_base[k, a] * v0_world[k]
+            g[a] += T_world_base[k, a] * gravity_world[k]
+    normal = (g[2], 0.0, -g[0])  # (0, 1, 0) x g
+    approach = normal[0] * v[0] + normal[2] * v[2]
+    normal_length = math.sqrt(normal[0] * normal[0] + normal[2] * normal[2])
+    if abs(approach) < 1e-9 * max(1.0, normal_length * math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])):
+        return False
+    t_imp = -(normal[0] * p[0] + normal[2] * p[2]) / approach
+    out[3] = t_imp
+    for a in range(3):
+        out[a] = p[a] + v[a] * t_imp + 0.5 * g[a] * t_imp * t_imp
+    if covariance.shape[0] == 6:
+        # J = [D R_bw, t D R_bw] with D = I + (v + g t) dt_dp^T, dt_dp = -n / (n.v)
+        jacobian = np.empty((3, 6))
+        for a in range(3):
+            velocity = v[a] + g[a] * t_imp
+            for k in range(3):  # (D R_bw)[a, k] = R_bw[a, k] + velocity_a (dt_dp . R_bw[:, k])
+                along = -(normal[0] * T_world_base[k, 0] + normal[2] * T_world_base[k, 2]) / approach
+                jacobian[a, k] = T_world_base[k, a] + velocity * along
+                jacobian[a, 3 + k] = t_imp * jacobian[a, k]
+        trace = 0.0
+        for a in range(3):
+            for i in range(6):
+                for j in range(6):
+                    trace += jacobian[a, i] * covariance[i, j] * jacobian[a, j]
+        out[4] = math.sqrt(max(0.0, trace))
+    return True
 
 
 class MedianImpactFilter:
