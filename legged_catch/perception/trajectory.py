@@ -98,6 +98,58 @@ def pair_distances(tau: np.ndarray, points: np.ndarray, rotations_wc: np.ndarray
     return distances
 
 
+@numba.njit("i8(f8[::1], f8[:, ::1], f8[:, :, ::1], i8[::1], i8[::1], f8[::1], f8[::1], f8, b1[::1])", cache=True, nogil=True)
+def best_inliers(tau: np.ndarray, points: np.ndarray, rotations_wc: np.ndarray, i: np.ndarray, j: np.ndarray, gravity: np.ndarray,
+                 inverse_variances: np.ndarray, threshold: float, mask: np.ndarray) -> int:
+    """Of the hypotheses (i_b, j_b) with distinct times, the first with the most points within
+    ``threshold`` (:func:`pair_distances`): its inlier count, its inliers written into ``mask``
+    (N,); -1 (``mask`` untouched) if no pair has distinct times. One call per batch: the
+    selection and counting in numpy were a handful of calls on (B, N) arrays."""
+    distinct = np.empty(i.size, np.int64)
+    n_distinct = 0
+    for h in range(i.size):
+        if tau[i[h]] != tau[j[h]]:
+            distinct[n_distinct] = h
+            n_distinct += 1
+    if n_distinct == 0:
+        return -1
+    distances = pair_distances(tau, points, rotations_wc, i[distinct[:n_distinct]], j[distinct[:n_distinct]], gravity, inverse_variances)
+    best, best_count = 0, -1
+    for h in range(n_distinct):
+        count = 0
+        for k in range(tau.size):
+            count += distances[h, k] <= threshold
+        if count > best_count:
+            best, best_count = h, count
+    for k in range(tau.size):
+        mask[k] = distances[best, k] <= threshold
+    return best_count
+
+
+@numba.njit("void(f8[::1], f8[:, ::1], f8[::1], f8[::1], f8[::1])", cache=True, nogil=True)
+def _line_fit(tau: np.ndarray, points: np.ndarray, gravity: np.ndarray, p0: np.ndarray, v0: np.ndarray) -> None:
+    """The Euclidean least-squares (p0, v0) of ``points - g tau^2 / 2 = p0 + v0 tau`` (at least
+    two distinct times), about the mean time: a line fit per axis in closed form (np.linalg.lstsq
+    of the (N, 2) design cost 0.03-0.05 ms a call, about as much as the RANSAC it follows)."""
+    n = tau.size
+    mean_tau = 0.0
+    for k in range(n):
+        mean_tau += tau[k]
+    mean_tau /= n
+    spread = 0.0
+    for k in range(n):
+        spread += (tau[k] - mean_tau) ** 2
+    for a in range(3):
+        mean_target, covariance = 0.0, 0.0
+        for k in range(n):
+            mean_target += points[k, a] - 0.5 * gravity[a] * tau[k] ** 2
+        mean_target /= n
+        for k in range(n):
+            covariance += (tau[k] - mean_tau) * (points[k, a] - 0.5 * gravity[a] * tau[k] ** 2 - mean_target)
+        v0[a] = covariance / spread
+        p0[a] = mean_target - v0[a] * mean_tau
+
+
 def least_squares_parabola(
     tau: np.ndarray, points: np.ndarray, gravity: np.ndarray, metrics: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -106,11 +158,11 @@ def least_squares_parabola(
     ``metrics`` (N, 3, 3) weights each residual as r^T M r (the inlier metric Lambda); None is
     the plain Euclidean fit of the paper.
     """
-    targets = points - 0.5 * gravity * tau[:, None] ** 2  # = p0 + v0 tau
     if metrics is None:
-        design = np.column_stack([np.ones_like(tau), tau])
-        solution, *_ = np.linalg.lstsq(design, targets, rcond=None)
-        return solution[0], solution[1]
+        p0, v0 = np.empty(3), np.empty(3)
+        _line_fit(np.ascontiguousarray(tau, dtype=float), np.ascontiguousarray(points, dtype=float), np.ascontiguousarray(gravity, dtype=float), p0, v0)
+        return p0, v0
+    targets = points - 0.5 * gravity * tau[:, None] ** 2  # = p0 + v0 tau
     # Normal equations of sum_j (q_j - p0 - v0 t_j)^T M_j (q_j - p0 - v0 t_j) in (p0, v0).
     t = tau[:, None, None]
     normal = np.block([[metrics.sum(0), (t * metrics).sum(0)], [(t * metrics).sum(0), (t**2 * metrics).sum(0)]])
@@ -152,15 +204,11 @@ def fit_trajectory(
         batch = min(config.batch_size, needed - done)
         i = rng.integers(0, n, size=batch)
         j = (i + rng.integers(1, n, size=batch)) % n  # j != i
-        distinct = tau[i] != tau[j]
         done += batch
-        if not distinct.any():
-            continue
-        inliers = pair_distances(tau, points, rotations, i[distinct], j[distinct], gravity, inverse_variances) <= config.inlier_threshold_m
-        counts = inliers.sum(axis=1)
-        top = int(np.argmax(counts))
-        if counts[top] > best_count:
-            best_count, best_mask = int(counts[top]), inliers[top]
+        mask = np.empty(n, dtype=bool)
+        count = best_inliers(tau, points, rotations, i, j, gravity, inverse_variances, config.inlier_threshold_m, mask)
+        if count > best_count:
+            best_count, best_mask = count, mask
             needed = required_iterations(best_count / n, config.confidence, config.max_iterations)
     inlier_tau = tau[best_mask]
     if best_count < 2 or not (inlier_tau != inlier_tau[0]).any():
