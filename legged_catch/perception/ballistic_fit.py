@@ -143,23 +143,41 @@ def fit_ballistic(
         raise ValueError(f"focal_px must be a positive number of pixels, got {focal_px}")
     if len(set(tau.tolist())) < 3:  # distinct times (np.unique costs more on a few dozen)
         return None
-    observed = np.einsum("nji,nj->ni", rotations, points - positions)  # R^T (p - c): camera frame
-    if not (observed[:, 2] > 0).all():
+    n = tau.shape[0]
+    image_xy, log_range, gravity_term, to_camera = np.empty((n, 2)), np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3))
+    if not _observations(tau, points, rotations, positions, np.asarray(gravity, dtype=float).reshape(3), image_xy, log_range, gravity_term, to_camera):
         return None
     weights = np.array([focal_px / config.bearing_sigma_px, 1.0 / config.depth_noise_sigma, 1.0 / config.depth_far_sigma, 1.0 / config.depth_bias_sigma])
-    params, hessian = np.empty(7), np.empty((7, 7))
-    try:
-        if not _minimise(
-            np.append(start, 0.0), tau, observed[:, :2] / observed[:, 2:], 0.5 * np.log(np.einsum("ni,ni->n", observed, observed)),
-            0.5 * np.asarray(gravity, dtype=float) * tau[:, None] ** 2 - positions, np.ascontiguousarray(rotations.transpose(0, 2, 1)),
-            weights, config.loss_scale**2, LOSSES[config.loss], config.max_evaluations, config.step_tolerance**2, params, hessian,
-        ):
-            return None
-        # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
-        covariance = np.linalg.inv(hessian)[:6, :6]
-    except np.linalg.LinAlgError:  # singular normal equations: the detections do not fix the parabola
+    params, inverse_hessian = np.empty(7), np.empty((7, 7))
+    if not _minimise(
+        np.append(start, 0.0), tau, image_xy, log_range, gravity_term, to_camera,
+        weights, config.loss_scale**2, LOSSES[config.loss], config.max_evaluations, config.step_tolerance**2, params, inverse_hessian,
+    ):
         return None
-    return BallisticFit(params[:3], params[3:6], covariance)
+    # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
+    return BallisticFit(params[:3], params[3:6], inverse_hessian[:6, :6])
+
+
+# Compiled (or loaded from numba's cache) at import: in numpy the camera-frame observations were
+# about ten array operations (two einsums, the log, slices, a transposed copy) per refit.
+@numba.njit("b1(f8[:], f8[:, :], f8[:, :, :], f8[:, :], f8[::1], f8[:, ::1], f8[::1], f8[:, ::1], f8[:, :, ::1])", cache=True, nogil=True)
+def _observations(tau, points, rotations, positions, gravity, image_xy, log_range, gravity_term, to_camera) -> bool:
+    """What the solver fits, per detection: the normalised image coordinates and the log range of
+    the detection in its camera (R^T (p - c)), the term g tau^2 / 2 - c, and R^T; False (some
+    written) if a detection lies behind its camera. In numpy's order of operations."""
+    q = np.empty(3)
+    for i in range(tau.shape[0]):
+        for a in range(3):
+            q[a] = 0.0
+            for k in range(3):
+                q[a] += rotations[i, k, a] * (points[i, k] - positions[i, k])
+                to_camera[i, a, k] = rotations[i, k, a]
+            gravity_term[i, a] = 0.5 * gravity[a] * (tau[i] * tau[i]) - positions[i, a]
+        if not q[2] > 0:
+            return False
+        image_xy[i, 0], image_xy[i, 1] = q[0] / q[2], q[1] / q[2]
+        log_range[i] = 0.5 * np.log(q[0] * q[0] + q[1] * q[1] + q[2] * q[2])
+    return True
 
 
 @numba.njit(cache=True, nogil=True)
@@ -247,14 +265,52 @@ def _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weight
     return cost
 
 
+@numba.njit("b1(f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
+def _solve_in_place(matrix: np.ndarray, rhs: np.ndarray) -> bool:
+    """Overwrite ``rhs`` (n, m) with matrix^-1 rhs by Gaussian elimination with partial pivoting
+    (LAPACK's gesv, as np.linalg.solve and inv use it), destroying ``matrix`` (n, n); False if a
+    pivot is exactly zero (singular, where numpy raises). Written out for the 7 x 7 systems:
+    through LAPACK each solve copied its inputs, and np.linalg.inv after the solver took
+    0.1 ms a refit in the frontend (its code cold in the caches), a few us on its own."""
+    n, m = matrix.shape[0], rhs.shape[1]
+    for k in range(n):
+        pivot = k
+        for r in range(k + 1, n):
+            if abs(matrix[r, k]) > abs(matrix[pivot, k]):
+                pivot = r
+        if matrix[pivot, k] == 0.0:
+            return False
+        if pivot != k:
+            for c in range(n):
+                matrix[k, c], matrix[pivot, c] = matrix[pivot, c], matrix[k, c]
+            for c in range(m):
+                rhs[k, c], rhs[pivot, c] = rhs[pivot, c], rhs[k, c]
+        for r in range(k + 1, n):
+            factor = matrix[r, k] / matrix[k, k]
+            for c in range(k + 1, n):
+                matrix[r, c] -= factor * matrix[k, c]
+            for c in range(m):
+                rhs[r, c] -= factor * rhs[k, c]
+    for k in range(n - 1, -1, -1):
+        for c in range(m):
+            total = rhs[k, c]
+            for j in range(k + 1, n):
+                total -= matrix[k, j] * rhs[j, c]
+            rhs[k, c] = total / matrix[k, k]
+    return True
+
+
 # Compiled (or loaded from numba's cache) at import, not at a throw's first refit: 0.4-0.6 s here.
-@numba.njit("b1(f8[:], f8[:], f8[:, :], f8[:], f8[:, :], f8[:, :, :], f8[:], f8, i8, i8, f8, f8[:], f8[:, :])", cache=True, nogil=True)
-def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, max_evaluations, step_tolerance_sq, params, hessian) -> bool:
+@numba.njit("b1(f8[:], f8[:], f8[:, :], f8[:], f8[:, :], f8[:, :, :], f8[:], f8, i8, i8, f8, f8[:], f8[:, ::1])", cache=True, nogil=True)
+def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, max_evaluations, step_tolerance_sq, params,
+              inverse_hessian) -> bool:
     """Minimise the robust cost from ``start`` (7,): Gauss-Newton, damped (Levenberg-Marquardt)
     after a step that does not lower the cost, until the Newton decrement (the step left, in the
-    fit's own sigmas) is negligible. Writes the parameters and the Hessian model there into
-    ``params`` and ``hessian``; False if the start puts the ball behind a camera."""
-    gradient, trial_gradient, trial_hessian = np.empty(7), np.empty(7), np.empty((7, 7))
+    fit's own sigmas) is negligible. Writes the parameters and the inverse of the Hessian model
+    there into ``params`` and ``inverse_hessian``; False if the start puts the ball behind a
+    camera or the normal equations are singular."""
+    gradient, trial_gradient, hessian, trial_hessian = np.empty(7), np.empty(7), np.empty((7, 7)), np.empty((7, 7))
+    step = np.empty((7, 1))
     params[:] = start
     cost = _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, gradient, hessian)
     if cost == np.inf:
@@ -265,10 +321,15 @@ def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights,
         damped[:] = hessian
         for a in range(7):
             damped[a, a] += damping * max(hessian[a, a], 1e-12)
-        step = np.linalg.solve(damped, -gradient)
-        if damping == 0.0 and -(step @ gradient) < step_tolerance_sq:
+            step[a, 0] = -gradient[a]
+        if not _solve_in_place(damped, step):
+            return False
+        decrement = 0.0
+        for a in range(7):
+            decrement -= step[a, 0] * gradient[a]
+        if damping == 0.0 and decrement < step_tolerance_sq:
             break
-        trial = params + step
+        trial = params + step[:, 0]
         trial_cost = _linearise(trial, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, trial_gradient, trial_hessian)
         if trial_cost <= cost:
             cost = trial_cost
@@ -276,4 +337,5 @@ def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights,
             damping = damping * 0.1 if damping > 1e-6 else 0.0
         else:
             damping = max(1e-3, 10.0 * damping)
-    return True
+    inverse_hessian[:] = np.eye(7)
+    return _solve_in_place(hessian, inverse_hessian)
