@@ -62,11 +62,12 @@ class ObjectBox:
         start = np.array([self.center, (self.center[0] + self.flow[0], self.center[1] + self.flow[1])], dtype=np.float64)
         center, moved = cv2.perspectiveTransform(start.reshape(-1, 1, 2), homography).reshape(-1, 2)
         (_, _), (w, h), angle = cv2.minAreaRect(hull)
-        low, high = hull.min(axis=0), hull.max(axis=0)
-        return replace(
-            self, center=(float(center[0]), float(center[1])), size=(float(w) + 1.0, float(h) + 1.0), angle_deg=float(angle),
-            flow=(float(moved[0] - center[0]), float(moved[1] - center[1])), pixels=pixels, hull=hull,
-            bounds=(int(np.floor(low[0])), int(np.floor(low[1])), int(np.floor(high[0])) + 1, int(np.floor(high[1])) + 1),
+        x0, y0, width, height = cv2.boundingRect(hull)  # floor of the least, floor of the largest + 1 (float points)
+        # The constructor, not dataclasses.replace: replace's field introspection cost about 10 us a box.
+        return ObjectBox(
+            center=(float(center[0]), float(center[1])), size=(float(w) + 1.0, float(h) + 1.0), angle_deg=float(angle),
+            pixel_count=self.pixel_count, flow=(float(moved[0] - center[0]), float(moved[1] - center[1])), rho=self.rho,
+            bounds=(x0, y0, x0 + width, y0 + height), pixels=pixels, hull=hull,
         )
 
     @property

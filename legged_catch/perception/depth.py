@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 import cv2
+import numba
 import numpy as np
 
 from legged_catch.perception.camera import CameraModel
@@ -74,25 +75,69 @@ def centred_view(pixels: np.ndarray, center: tuple[float, float], camera: Camera
     rotation (rows: its axes in the camera frame; the last row is that unit bearing).
 
     The virtual camera keeps the real one's y axis in its y-z plane (its x axis is horizontal in
-    the camera frame); written out in scalars because the arrays are tiny (a hull's vertices).
+    the camera frame).
     """
-    ax, ay = (center[0] - camera.cx) / camera.fx, (center[1] - camera.cy) / camera.fy
-    norm = math.sqrt(ax * ax + ay * ay + 1.0)
+    pixels = np.ascontiguousarray(pixels, dtype=np.float64).reshape(-1, 2)
+    view, rotation = np.empty_like(pixels), np.empty((3, 3))
+    _centred_view(pixels, center[0], center[1], camera.fx, camera.fy, camera.cx, camera.cy, camera.focal_length, view, rotation)
+    return view, rotation
+
+
+# Compiled (or loaded from numba's cache) at import, as the across-motion size below: the arrays
+# are a hull's few dozen vertices, and in numpy the view and the extents were about 30 small-array
+# calls per box (0.1 ms per update at 2 Mev/s, stage timers).
+@numba.njit("void(f8[:, ::1], f8, f8, f8, f8, f8, f8, f8, f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
+def _centred_view(pixels, center_x, center_y, fx, fy, cx, cy, focal, view, rotation) -> None:
+    """:func:`centred_view` into ``view`` (N, 2) and ``rotation`` (3, 3)."""
+    ax, ay = (center_x - cx) / fx, (center_y - cy) / fy
+    norm = np.sqrt(ax * ax + ay * ay + 1.0)
     ax, ay, az = ax / norm, ay / norm, 1.0 / norm
-    horizontal = math.sqrt(ax * ax + az * az)  # > 0: the axis lies within the field of view
-    right = (az / horizontal, 0.0, -ax / horizontal)  # (0, 1, 0) x axis, normalised
-    down = (ay * right[2], az * right[0] - ax * right[2], -ay * right[0])  # axis x right
-    rotation = np.array([right, down, (ax, ay, az)])
-    # Normalised rays (x, y, 1) are the homogeneous pixels mapped by K^-1.
-    k_inverse = np.array([[1.0 / camera.fx, 0.0, -camera.cx / camera.fx], [0.0, 1.0 / camera.fy, -camera.cy / camera.fy]])
-    rays = rotation[:, :2] @ (k_inverse[:, :2] @ np.asarray(pixels, dtype=np.float64).T + k_inverse[:, 2:]) + rotation[:, 2:]
-    return (camera.focal_length * rays[:2] / rays[2]).T, rotation
+    horizontal = np.sqrt(ax * ax + az * az)  # > 0: the axis lies within the field of view
+    rotation[0, 0], rotation[0, 1], rotation[0, 2] = az / horizontal, 0.0, -ax / horizontal  # (0, 1, 0) x axis, normalised
+    rotation[1, 0] = ay * rotation[0, 2]  # axis x right
+    rotation[1, 1] = az * rotation[0, 0] - ax * rotation[0, 2]
+    rotation[1, 2] = -ay * rotation[0, 0]
+    rotation[2, 0], rotation[2, 1], rotation[2, 2] = ax, ay, az
+    for i in range(pixels.shape[0]):
+        x, y = (pixels[i, 0] - cx) / fx, (pixels[i, 1] - cy) / fy  # the normalised ray (x, y, 1)
+        rx = rotation[0, 0] * x + rotation[0, 1] * y + rotation[0, 2]
+        ry = rotation[1, 0] * x + rotation[1, 1] * y + rotation[1, 2]
+        rz = rotation[2, 0] * x + rotation[2, 1] * y + rotation[2, 2]
+        view[i, 0], view[i, 1] = focal * rx / rz, focal * ry / rz
 
 
-def extent_px(points: np.ndarray, direction: np.ndarray) -> float:
-    """Pixel extent of ``points`` (N, 2) along the unit ``direction``, counted edge to edge."""
-    along = points @ direction
-    return float(along.max() - along.min()) + 1.0
+@numba.njit("f8(f8[:, ::1], f8, f8, f8, f8, f8, f8, f8, f8, f8, b1, f8[::1])", cache=True, nogil=True)
+def _across_motion(hull, center_x, center_y, step_x, step_y, fx, fy, cx, cy, focal, leading_edge, bearing) -> float:
+    """The size and (into ``bearing``) the unit bearing of :func:`across_motion_size` for a
+    moving box: ``hull`` (N, 2) its hull, (step_x, step_y) one pixel along its flow."""
+    n = hull.shape[0]
+    points = np.empty((n + 2, 2))
+    points[:n] = hull
+    points[n, 0], points[n, 1], points[n + 1, 0], points[n + 1, 1] = center_x, center_y, center_x + step_x, center_y + step_y
+    view, rotation = np.empty_like(points), np.empty((3, 3))
+    _centred_view(points, center_x, center_y, fx, fy, cx, cy, focal, view, rotation)
+    motion_x, motion_y = view[n + 1, 0] - view[n, 0], view[n + 1, 1] - view[n, 1]
+    length = np.sqrt(motion_x * motion_x + motion_y * motion_y)
+    motion_x, motion_y = motion_x / length, motion_y / length
+    across_x, across_y = -motion_y, motion_x
+    along_max, sideways_min, sideways_max = -np.inf, np.inf, -np.inf
+    for i in range(n):
+        along = view[i, 0] * motion_x + view[i, 1] * motion_y
+        sideways = view[i, 0] * across_x + view[i, 1] * across_y
+        along_max, sideways_min, sideways_max = max(along_max, along), min(sideways_min, sideways), max(sideways_max, sideways)
+    size_px = sideways_max - sideways_min + 1.0  # edge to edge
+    if not leading_edge:
+        bearing[:] = rotation[2]
+        return size_px
+    # Half the measured diameter behind the leading edge, midway across the motion.
+    forward, sideways = along_max + 0.5 - 0.5 * size_px, 0.5 * (sideways_max + sideways_min)
+    ray_x, ray_y = (motion_x * forward + across_x * sideways) / focal, (motion_y * forward + across_y * sideways) / focal
+    for a in range(3):
+        bearing[a] = rotation[0, a] * ray_x + rotation[1, a] * ray_y + rotation[2, a]
+    norm = np.sqrt(bearing[0] * bearing[0] + bearing[1] * bearing[1] + bearing[2] * bearing[2])
+    for a in range(3):
+        bearing[a] /= norm
+    return size_px
 
 
 def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float, centre: str = "box") -> tuple[float, np.ndarray]:
@@ -101,25 +146,15 @@ def across_motion_size(box: ObjectBox, camera: CameraModel, min_flow_px: float, 
     the long side in that view and the box centre."""
     fu, fv = box.flow
     speed = math.hypot(fu, fv)
-    moving = speed >= max(min_flow_px, 1e-9)
-    step = (fu / speed, fv / speed) if moving else (0.0, 0.0)  # one pixel along the motion
-    ends = np.array([box.center, (box.center[0] + step[0], box.center[1] + step[1])])
     # The change of view is a homography, which keeps convex hulls: their vertices hold the extremes.
-    view, rotation = centred_view(np.vstack([box.hull, ends]), box.center, camera)
-    points = view[:-2]
-    if not moving:
-        _, sides, _ = cv2.minAreaRect(points.astype(np.float32))
+    if speed < max(min_flow_px, 1e-9):
+        view, rotation = centred_view(box.hull, box.center, camera)
+        _, sides, _ = cv2.minAreaRect(view.astype(np.float32))
         return float(max(sides)) + 1.0, rotation[2]
-    motion = view[-1] - view[-2]
-    motion /= math.sqrt(motion @ motion)
-    across = np.array([-motion[1], motion[0]])
-    size_px = extent_px(points, across)
-    if centre == "box":
-        return size_px, rotation[2]
-    along, sideways = points @ motion, points @ across
-    centre_view = motion * (along.max() + 0.5 - 0.5 * size_px) + across * 0.5 * (sideways.max() + sideways.min())
-    ray = rotation.T @ np.array([centre_view[0] / camera.focal_length, centre_view[1] / camera.focal_length, 1.0])
-    return size_px, ray / math.sqrt(ray @ ray)
+    bearing = np.empty(3)
+    size_px = _across_motion(np.ascontiguousarray(box.hull, dtype=np.float64), box.center[0], box.center[1], fu / speed, fv / speed,
+                             camera.fx, camera.fy, camera.cx, camera.cy, camera.focal_length, centre == "leading_edge", bearing)
+    return size_px, bearing
 
 
 def ball_in_camera(box: ObjectBox, camera: CameraModel, diameter_m: float, config: DepthConfig) -> np.ndarray | None:
