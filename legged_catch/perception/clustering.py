@@ -9,6 +9,7 @@ its minimum-area rotated rectangle.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -81,17 +82,37 @@ class ObjectBox:
 
 def rect_gaps(rects: np.ndarray) -> np.ndarray:
     """Pairwise Euclidean gap (px) between axis-aligned rects (x0, y0, x1, y1); 0 when they touch."""
-    x0, y0, x1, y1 = (rects[:, k] for k in range(4))
-    dx = np.maximum(0.0, np.maximum(x0[:, None], x0[None, :]) - np.minimum(x1[:, None], x1[None, :]))
-    dy = np.maximum(0.0, np.maximum(y0[:, None], y0[None, :]) - np.minimum(y1[:, None], y1[None, :]))
-    return np.hypot(dx, dy)
+    return _rect_gaps(np.ascontiguousarray(rects, dtype=np.float64))
 
 
 def cluster_cost(rects: np.ndarray, flows: np.ndarray, rhos: np.ndarray, config: ClusteringConfig) -> np.ndarray:
     """The paper's dissimilarity between every pair of components."""
-    flow_diff = np.linalg.norm(flows[:, None, :] - flows[None, :, :], axis=-1)
-    rho_diff = np.abs(rhos[:, None] - rhos[None, :])
-    return config.weight_position * rect_gaps(rects) + config.weight_flow * flow_diff + config.weight_rho * rho_diff
+    return _cluster_cost(np.ascontiguousarray(rects, dtype=np.float64), np.ascontiguousarray(flows, dtype=np.float64),
+                         np.ascontiguousarray(rhos, dtype=np.float64), config.weight_position, config.weight_flow, config.weight_rho)
+
+
+# Compiled (or loaded from numba's cache) at import, in numpy's order of operations (the same costs
+# bit for bit): with a few dozen components the broadcast numpy version was about 15 calls (0.03 ms).
+@numba.njit("f8[:, ::1](f8[:, ::1])", cache=True, nogil=True)
+def _rect_gaps(rects: np.ndarray) -> np.ndarray:
+    k = rects.shape[0]
+    gaps = np.empty((k, k))
+    for a in range(k):
+        for b in range(k):
+            dx = max(0.0, max(rects[a, 0], rects[b, 0]) - min(rects[a, 2], rects[b, 2]))
+            dy = max(0.0, max(rects[a, 1], rects[b, 1]) - min(rects[a, 3], rects[b, 3]))
+            gaps[a, b] = math.hypot(dx, dy)
+    return gaps
+
+
+@numba.njit("f8[:, ::1](f8[:, ::1], f8[:, ::1], f8[::1], f8, f8, f8)", cache=True, nogil=True)
+def _cluster_cost(rects: np.ndarray, flows: np.ndarray, rhos: np.ndarray, weight_position: float, weight_flow: float, weight_rho: float) -> np.ndarray:
+    cost = _rect_gaps(rects)
+    for a in range(cost.shape[0]):
+        for b in range(cost.shape[1]):
+            du, dv = flows[a, 0] - flows[b, 0], flows[a, 1] - flows[b, 1]
+            cost[a, b] = weight_position * cost[a, b] + weight_flow * math.sqrt(du * du + dv * dv) + weight_rho * abs(rhos[a] - rhos[b])
+    return cost
 
 
 @dataclass(frozen=True)
@@ -221,22 +242,91 @@ def _box(components: Components, members: np.ndarray) -> ObjectBox:
     points = components.pixel_xy if members.all() else components.pixel_xy[members[components.pixel_component]]
     hull = cv2.convexHull(row_ends(points)).reshape(-1, 2)
     (cu, cv), (w, h), angle = cv2.minAreaRect(hull)  # the points' rect: it is found on their hull
-    weights = components.sizes[members]
-    total = weights.sum()  # the means weighted by size as np.average takes them, without its overhead
-    flow = (components.flows[members] * weights[:, None]).sum(axis=0) / total
-    rects = components.rects[members]
-    low, high = rects[:, :2].min(axis=0), rects[:, 2:].max(axis=0)
+    flow_u, flow_v, rho, x0, y0, x1, y1 = _cluster_summary(components.sizes, components.flows, components.rhos, components.rects, members)
     return ObjectBox(
         center=(float(cu), float(cv)),
         size=(float(w) + 1.0, float(h) + 1.0),  # pixel centres -> pixel extents
         angle_deg=float(angle),
         pixel_count=int(points.shape[0]),
-        flow=(float(flow[0]), float(flow[1])),
-        rho=float((components.rhos[members] * weights).sum() / total),
-        bounds=(int(low[0]), int(low[1]), int(high[0]), int(high[1])),
+        flow=(flow_u, flow_v),
+        rho=rho,
+        bounds=(x0, y0, x1, y1),
         pixels=points,
         hull=hull,
     )
+
+
+@numba.njit(cache=True, nogil=True)
+def _pairwise_block(values: np.ndarray, start: int, n: int) -> float:
+    """numpy's pairwise sum of values[start:start + n] for n <= 128: in order below 8, else eight
+    partial sums combined as a tree, then the rest in order."""
+    if n < 8:
+        total = -0.0
+        for i in range(n):
+            total += values[start + i]
+        return total
+    partial = values[start : start + 8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            partial[j] += values[start + i + j]
+        i += 8
+    total = ((partial[0] + partial[1]) + (partial[2] + partial[3])) + ((partial[4] + partial[5]) + (partial[6] + partial[7]))
+    for j in range(i, n):
+        total += values[start + j]
+    return total
+
+
+@numba.njit(cache=True, nogil=True)
+def _numpy_sum(values: np.ndarray) -> float:
+    """``np.sum`` of the 1-D float64 ``values``, bit for bit (tested): blocks of up to 128 by
+    :func:`_pairwise_block`, longer runs halved at a multiple of 8 and the halves added. The
+    halving runs on an explicit stack (numba cannot cache a recursive function)."""
+    n = values.size
+    if n <= 128:
+        return _pairwise_block(values, 0, n)
+    starts, counts, stage = np.empty(64, np.int64), np.empty(64, np.int64), np.zeros(64, np.int64)
+    sums, n_sums, depth = np.empty(64), 0, 0
+    starts[0], counts[0] = 0, n
+    while depth >= 0:
+        start, count = starts[depth], counts[depth]
+        if count <= 128:
+            sums[n_sums] = _pairwise_block(values, start, count)
+            n_sums += 1
+            depth -= 1
+            continue
+        half = count // 2
+        half -= half % 8
+        if stage[depth] == 2:  # both halves summed
+            n_sums -= 1
+            sums[n_sums - 1] = sums[n_sums - 1] + sums[n_sums]
+            depth -= 1
+            continue
+        offset = 0 if stage[depth] == 0 else half
+        stage[depth] += 1
+        depth += 1
+        starts[depth], counts[depth], stage[depth] = start + offset, half if offset == 0 else count - half, 0
+    return sums[0]
+
+
+# Compiled (or loaded from numba's cache) at import: the size-weighted means and the bounds of a
+# cluster were about ten small-array calls per box in numpy (0.03-0.05 ms), here in numpy's order of
+# operations (np.average's weighted sum: the components' rows added in turn; np.sum's pairwise sum).
+@numba.njit("Tuple((f8, f8, f8, i8, i8, i8, i8))(f8[::1], f8[:, ::1], f8[::1], f8[:, ::1], b1[::1])", cache=True, nogil=True)
+def _cluster_summary(sizes: np.ndarray, flows: np.ndarray, rhos: np.ndarray, rects: np.ndarray, members: np.ndarray) -> tuple[float, float, float, int, int, int, int]:
+    """The mean flow (u, v) and rho weighted by size, and the bounds (x0, y0, x1, y1) of the
+    components flagged in ``members`` (at least one)."""
+    index = np.flatnonzero(members)
+    weights, weighted_rho = sizes[index], rhos[index] * sizes[index]
+    total = _numpy_sum(weights)
+    flow_u, flow_v = flows[index[0], 0] * weights[0], flows[index[0], 1] * weights[0]
+    x0, y0, x1, y1 = rects[index[0], 0], rects[index[0], 1], rects[index[0], 2], rects[index[0], 3]
+    for i in range(1, index.size):
+        flow_u += flows[index[i], 0] * weights[i]
+        flow_v += flows[index[i], 1] * weights[i]
+        x0, y0 = min(x0, rects[index[i], 0]), min(y0, rects[index[i], 1])
+        x1, y1 = max(x1, rects[index[i], 2]), max(y1, rects[index[i], 3])
+    return flow_u / total, flow_v / total, _numpy_sum(weighted_rho) / total, int(x0), int(y0), int(x1), int(y1)
 
 
 def detect_objects(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarray, config: ClusteringConfig) -> list[ObjectBox]:
