@@ -115,6 +115,9 @@ def _cluster_cost(rects: np.ndarray, flows: np.ndarray, rhos: np.ndarray, weight
     return cost
 
 
+_FIRST_BLOB = np.array([1], np.int64)
+
+
 @dataclass(frozen=True)
 class Components:
     """The connected blobs of a mask (largest ``max_components`` only) and their pixels."""
@@ -134,7 +137,8 @@ def find_components(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarr
     n_labels, labels, stats = foreground.blobs
     if n_labels <= 1:
         return None
-    keep = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1  # background is label 0
+    # background is label 0; one blob (the ball alone, most updates) needs no sort
+    keep = _FIRST_BLOB if n_labels == 2 and max_components >= 1 else np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:max_components] + 1
     flow_u, flow_v, rho = (np.asarray(a, dtype=np.float32) for a in (flow_u, flow_v, foreground.rho))
     if not flow_u.shape == flow_v.shape == rho.shape == labels.shape:
         raise ValueError(f"flow and rho must cover the foreground's mask {labels.shape}, got {flow_u.shape}, {flow_v.shape}, {rho.shape}")
@@ -236,10 +240,10 @@ def row_ends(points: np.ndarray) -> np.ndarray:
     return points[keep]
 
 
-def _box(components: Components, members: np.ndarray) -> ObjectBox:
-    """Rotated rect and mean motion of the components flagged in ``members``."""
+def _box(components: Components, members: np.ndarray, every_component: bool) -> ObjectBox:
+    """Rotated rect and mean motion of the components flagged in ``members`` (all of them if ``every_component``)."""
     # All components in one cluster (the ball alone, most updates): no boolean gather of every pixel.
-    points = components.pixel_xy if members.all() else components.pixel_xy[members[components.pixel_component]]
+    points = components.pixel_xy if every_component else components.pixel_xy[members[components.pixel_component]]
     hull = cv2.convexHull(row_ends(points)).reshape(-1, 2)
     (cu, cv), (w, h), angle = cv2.minAreaRect(hull)  # the points' rect: it is found on their hull
     flow_u, flow_v, rho, x0, y0, x1, y1 = _cluster_summary(components.sizes, components.flows, components.rhos, components.rects, members)
@@ -336,5 +340,10 @@ def detect_objects(foreground: Foreground, flow_u: np.ndarray, flow_v: np.ndarra
     if components is None:
         return []
     labels = cluster_components(components, config)
-    boxes = [_box(components, labels == cluster) for cluster in np.unique(labels[labels >= 0])]
+    # DBSCAN and graph_components number the clusters 0, 1, ... (noise: -1): in Python, a few labels
+    # (np.unique and the reductions cost more than the list here).
+    ids = labels.tolist()
+    n_clusters = max(ids) + 1
+    every_component = n_clusters == 1 and min(ids) == 0
+    boxes = [_box(components, labels == cluster, every_component) for cluster in range(n_clusters)]
     return sorted(boxes, key=lambda b: b.size[0] * b.size[1], reverse=True)
