@@ -417,10 +417,16 @@ def finish_clean_up(eroded: np.ndarray, above_threshold: np.ndarray, config: Seg
     mirror a kernel between erosion and dilation (``cv2.morphologyEx`` neither), so with an even
     size (the 4 px closing, the 2 px acquisition opening) each moved the mask by a pixel down and
     to the right, and the ball's bearing with it (measured: +1.1 / +0.8 px in x / y)."""
-    mask = cv2.dilate(eroded, _square(config.open_px), anchor=_mirrored_anchor(config.open_px)) if config.open_px > 1 else eroded
+    opening = config.open_px > 1
     if config.recover_px > 0:
-        grown = cv2.dilate(mask, _square(2 * config.recover_px + 1))
+        # The opening's dilation and the rim's in one call: two dilations by squares are one by the
+        # square of their summed reach (each holds its anchor, so cropping at the border changes
+        # nothing; tested against the two calls), one OpenCV call less (about 10 us).
+        anchor = config.recover_px + (_mirrored_anchor(config.open_px)[0] if opening else 0)
+        grown = cv2.dilate(eroded, _square(2 * config.recover_px + (config.open_px if opening else 1)), anchor=(anchor, anchor))
         mask = grown & above_threshold.view(np.uint8)
+    else:
+        mask = cv2.dilate(eroded, _square(config.open_px), anchor=_mirrored_anchor(config.open_px)) if opening else eroded
     if config.close_px > 1:
         kernel = _square(config.close_px)
         mask = cv2.erode(cv2.dilate(mask, kernel), kernel, anchor=_mirrored_anchor(config.close_px))
