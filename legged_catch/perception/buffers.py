@@ -6,6 +6,8 @@ only concatenates what a window needs, dropping what no later window can use.
 
 from __future__ import annotations
 
+import bisect
+
 import cv2
 import numba
 import numpy as np
@@ -64,7 +66,7 @@ class ImuBuffer:
         gyro = np.concatenate([self._gyro[-1:], packet.gyro])
         steps = 0.5 * (gyro[1:] + gyro[:-1]) * (np.diff(t) * 1e-6)[:, None]
         angle = np.vstack([previous, previous + np.cumsum(steps, axis=0)])[1 if self._t.size else 0 :]
-        self._t = np.concatenate([self._t, packet.t_us])
+        self._t = np.concatenate([self._t, packet.t_us.astype(np.int64, copy=False)])  # int64 whatever the packet's integers
         self._gyro = np.concatenate([self._gyro, packet.gyro])
         self._angle = np.concatenate([self._angle, angle])
         self.last_t_us = int(self._t[-1])
@@ -77,11 +79,9 @@ class ImuBuffer:
         """Mean rate of the samples in the window; the nearest sample if none; zero without IMU."""
         if self._t.size == 0:
             return np.zeros(3)
-        first, stop = np.searchsorted(self._t, (t_start_us, t_end_us), side="right")  # times are sorted
-        if stop > first:
-            return self._gyro[first:stop].sum(axis=0) / (stop - first)  # np.mean's sum and division, without its wrapper
-        nearest = int(np.argmin(np.abs(self._t - t_end_us)))
-        return self._gyro[nearest].copy()
+        mean = np.empty(3)
+        _mean_rate(self._t, self._gyro, t_start_us, t_end_us, mean)
+        return mean
 
     def angle_at(self, t_us: np.ndarray) -> np.ndarray:
         """(N, 3) cumulative rotation vectors at ``t_us``: interpolated between samples, extended
@@ -93,6 +93,29 @@ class ImuBuffer:
         angle = np.empty((t.size, 3))
         _angles_at(np.ascontiguousarray(t.ravel()), self._t_float, self._angle, self._gyro, angle)
         return angle
+
+
+# Compiled (or loaded from numba's cache) at import: searchsorted of a tuple, the slice's sum and the
+# division were 0.02-0.03 ms an update in the frontend (cold), a few us compiled.
+@numba.njit("void(i8[::1], f8[:, ::1], i8, i8, f8[::1])", cache=True, nogil=True)
+def _mean_rate(t: np.ndarray, gyro: np.ndarray, t_start_us: int, t_end_us: int, out: np.ndarray) -> None:
+    """:meth:`ImuBuffer.mean_gyro` (``out`` (3,)) for samples at the sorted times ``t`` (at least
+    one), bit for bit as in numpy: the rows of the window (t_start, t_end] added in turn (numpy's
+    sum over axis 0) and divided by their count, else the sample nearest t_end (the first of equals)."""
+    first, stop = np.searchsorted(t, t_start_us, side="right"), np.searchsorted(t, t_end_us, side="right")
+    if stop > first:
+        out[:] = gyro[first]
+        for i in range(first + 1, stop):
+            for k in range(3):
+                out[k] += gyro[i, k]
+        for k in range(3):
+            out[k] /= stop - first
+        return
+    nearest = 0
+    for i in range(1, t.size):
+        if abs(t[i] - t_end_us) < abs(t[nearest] - t_end_us):
+            nearest = i
+    out[:] = gyro[nearest]
 
 
 @numba.njit("void(f8[::1], f8[::1], f8[:, ::1], f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
@@ -156,7 +179,7 @@ class PoseBuffer:
         """(T_world_camera, T_world_base) at ``t_us``: interpolated inside, held outside the samples."""
         if not self._t:
             raise EventInputError("no pose yet: call push_pose(t_us, T_world_camera, T_world_base) before update")
-        k = int(np.searchsorted(self._t, t_us, side="right"))
+        k = bisect.bisect_right(self._t, t_us)  # np.searchsorted(side="right") without converting the list
         if k == 0:
             return self._camera[0], self._base[0]
         if k == len(self._t):
