@@ -116,6 +116,9 @@ def _check_inputs(tau, points, rotations, positions, initial) -> None:
             raise ValueError(f"{name} contain NaN or inf")
 
 
+_NO_BIAS = np.zeros(1)  # the size bias' start
+
+
 def fit_ballistic(
     tau: np.ndarray,
     points_world: np.ndarray,
@@ -137,8 +140,8 @@ def fit_ballistic(
     """
     tau, points = np.asarray(tau, dtype=float), np.asarray(points_world, dtype=float)
     rotations, positions = np.asarray(rotations_wc, dtype=float), np.asarray(camera_positions, dtype=float)
-    start = np.concatenate([np.asarray(initial[0], dtype=float).ravel(), np.asarray(initial[1], dtype=float).ravel()])
-    _check_inputs(tau, points, rotations, positions, start)
+    start = np.concatenate([np.asarray(initial[0], dtype=float).ravel(), np.asarray(initial[1], dtype=float).ravel(), _NO_BIAS])  # and the size bias
+    _check_inputs(tau, points, rotations, positions, start[:-1])
     if not (np.isfinite(focal_px) and focal_px > 0):
         raise ValueError(f"focal_px must be a positive number of pixels, got {focal_px}")
     if len(set(tau.tolist())) < 3:  # distinct times (np.unique costs more on a few dozen)
@@ -150,7 +153,7 @@ def fit_ballistic(
     weights = np.array([focal_px / config.bearing_sigma_px, 1.0 / config.depth_noise_sigma, 1.0 / config.depth_far_sigma, 1.0 / config.depth_bias_sigma])
     params, inverse_hessian = np.empty(7), np.empty((7, 7))
     if not _minimise(
-        np.append(start, 0.0), tau, image_xy, log_range, gravity_term, to_camera,
+        start, tau, image_xy, log_range, gravity_term, to_camera,
         weights, config.loss_scale**2, LOSSES[config.loss], config.max_evaluations, config.step_tolerance**2, params, inverse_hessian,
     ):
         return None

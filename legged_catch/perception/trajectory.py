@@ -126,6 +126,15 @@ def best_inliers(tau: np.ndarray, points: np.ndarray, rotations_wc: np.ndarray, 
     return best_count
 
 
+@numba.njit("b1(f8[::1])", cache=True, nogil=True)
+def _varies(values: np.ndarray) -> bool:
+    """Whether ``values`` holds two different values (numpy's comparison and any: 0.01 ms in the frontend)."""
+    for i in range(1, values.size):
+        if values[i] != values[0]:
+            return True
+    return False
+
+
 @numba.njit("void(f8[::1], f8[:, ::1], f8[::1], f8[::1], f8[::1])", cache=True, nogil=True)
 def _line_fit(tau: np.ndarray, points: np.ndarray, gravity: np.ndarray, p0: np.ndarray, v0: np.ndarray) -> None:
     """The Euclidean least-squares (p0, v0) of ``points - g tau^2 / 2 = p0 + v0 tau`` (at least
@@ -192,11 +201,13 @@ def fit_trajectory(
     if points.shape != (n, 3) or rotations_wc.shape != (n, 3, 3):
         raise ValueError(f"need (N,) times, (N, 3) points and (N, 3, 3) rotations, got {t_us.shape}, {points.shape}, {rotations_wc.shape}")
     no_inliers = np.zeros(n, dtype=bool)
-    if n < 2 or not (t_us != t_us[0]).any():  # a parabola needs two distinct times
+    if n < 2:
         return None, no_inliers
-    gravity = np.ascontiguousarray(gravity, dtype=float)
     t0_us = int(t_us[0])
     tau = (t_us - t0_us) * 1e-6
+    if not _varies(tau):  # a parabola needs two distinct times
+        return None, no_inliers
+    gravity = np.ascontiguousarray(gravity, dtype=float)
     rotations, inverse_variances = np.ascontiguousarray(rotations_wc, dtype=float), config.inverse_variances
     best_mask, best_count = no_inliers, 0
     needed, done = config.max_iterations, 0
@@ -211,7 +222,7 @@ def fit_trajectory(
             best_count, best_mask = count, mask
             needed = required_iterations(best_count / n, config.confidence, config.max_iterations)
     inlier_tau = tau[best_mask]
-    if best_count < 2 or not (inlier_tau != inlier_tau[0]).any():
+    if best_count < 2 or not _varies(inlier_tau):
         return None, best_mask
     metrics = inlier_metrics(rotations_wc[best_mask], config) if config.refit_metric == "lambda" else None
     p0, v0 = least_squares_parabola(inlier_tau, points[best_mask], gravity, metrics)
