@@ -168,14 +168,15 @@ def normalise_window(
 
 
 
-@numba.njit("i8[::1](i2[::1], i2[::1], i8, i8, i8, i8)", cache=True, nogil=True)
-def select_in_box(x: np.ndarray, y: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
-    """Indices of the events with x0 <= x < x1 and y0 <= y < y1: one branch-free pass (each index is written
-    and kept only if inside; numpy's four comparisons and a nonzero make five passes and three temporaries)."""
-    selected = np.empty(x.size + 1, np.int64)
+@numba.njit("i8[::1](i2[::1], i2[::1], i8, i8, i8, i8, i8)", cache=True, nogil=True)
+def select_in_box(x: np.ndarray, y: np.ndarray, x0: int, y0: int, x1: int, y1: int, stride: int) -> np.ndarray:
+    """Indices of every ``stride``-th event (0, stride, ...) with x0 <= x < x1 and y0 <= y < y1: one branch-free
+    pass (each index is written and kept only if inside; numpy's four comparisons and a nonzero make five
+    passes and three temporaries)."""
+    selected = np.empty(x.size // max(stride, 1) + 2, np.int64)
     width, height = np.uint32(max(x1 - x0, 0)), np.uint32(max(y1 - y0, 0))
     n = 0
-    for i in range(x.size):
+    for i in range(0, x.size, max(stride, 1)):
         selected[n] = i
         n += (np.uint32(np.int32(x[i]) - x0) < width) & (np.uint32(np.int32(y[i]) - y0) < height)
     return selected[:n]

@@ -231,7 +231,7 @@ class Frontend:
     def _fit_rim(self, point: np.ndarray, t_end: int, T_world_camera: np.ndarray) -> np.ndarray:
         """``point`` (the mask's ball, camera frame) refined by the circle of its rim's events (rim_fit.py),
         started from the throw's detections of the window where it has them."""
-        x, y, t = self._rim.thinned(*self._imager.events_in(*self._rim.sensor_gate(point), t_end - self._rim.config.span_us))
+        x, y, t = self._rim.thinned(*self._imager.events_in(*self._rim.sensor_gate(point), t_end - self._rim.config.span_us, self._rim.stride))
         angles = self._camera_angle(np.append(t, t_end))
         track = self._throw.arrays()
         recent = track.t_us > t_end - self.config.window_us if len(track.t_us) and not self._throw.ended else np.zeros(len(track.t_us), bool)

@@ -227,6 +227,10 @@ class RimFitter:
         self._bearings = camera.normalised_lookup  # (height * width, 2) undistorted normalised bearing per sensor pixel
         self._sigmas = np.asarray(config.rim_sigmas_px, dtype=np.float64)
         self.n_refined = self.n_kept = 0  # detections refined / left as the mask gave them, since the start
+        # Every stride-th event is looked at when the box's events are gathered: chosen from the last gather so
+        # that about twice max_events are found (a busy sensor puts thousands in the box; scanning them all
+        # was most of the fit's cost at 24 Mev/s).
+        self.stride = 1
 
     def sensor_gate(self, point_camera: np.ndarray) -> tuple[int, int, int, int]:
         """(x0, y0, x1, y1), end exclusive, of the sensor pixels whose events the fit of ``point_camera`` may take."""
@@ -237,8 +241,10 @@ class RimFitter:
 
     def thinned(self, x: np.ndarray, y: np.ndarray, t_us: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """At most twice ``max_events`` of the sensor box's events, evenly spread over them (the gate, a
-        circle in the box, keeps about 3/4 of them): their turn and bearing are then taken for those only."""
+        circle in the box, keeps about 3/4 of them): their turn and bearing are then taken for those only.
+        Sets the next gather's :attr:`stride` from how many there were."""
         limit = 2 * self.config.max_events
+        self.stride = max(1, self.stride * t_us.size // limit)
         if t_us.size <= limit:
             return x, y, t_us
         keep = np.linspace(0, t_us.size - 1, limit).astype(np.intp)

@@ -215,14 +215,15 @@ class TimestampImager:
         to_camera = self._K @ rotation_matrix(turned).T @ self._canvas_K_inverse
         return TimestampImage(normalised, counts, mean_of_image, duration_s, to_camera, self._anchor_t_us, box)
 
-    def events_in(self, x0: int, y0: int, x1: int, y1: int, since_us: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def events_in(self, x0: int, y0: int, x1: int, y1: int, since_us: int, stride: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The window's events after ``since_us`` (sensor x, y and t_us; as of the last :meth:`image`) in the
-        sensor box x0 <= x < x1, y0 <= y < y1, oldest first."""
+        sensor box x0 <= x < x1, y0 <= y < y1, oldest first; of each added batch only every ``stride``-th
+        event is looked at (a sample spread evenly over time, for a caller that wants a few hundred)."""
         parts = []
         for batch in reversed(self._batches):
             if batch.t_us[-1] <= since_us:
                 break
-            keep = select_in_box(batch.x, batch.y, x0, y0, x1, y1)
+            keep = select_in_box(batch.x, batch.y, x0, y0, x1, y1, stride)
             parts.append((batch.x[keep], batch.y[keep], batch.t_us[keep]))
         if not parts:
             return np.empty(0, np.int16), np.empty(0, np.int16), np.empty(0, np.int64)

@@ -107,7 +107,11 @@ def test_select_in_box_matches_numpy(box):
     rng = np.random.default_rng(4)
     x, y = rng.integers(0, 320, 5000).astype(np.int16), rng.integers(0, 240, 5000).astype(np.int16)
     x0, y0, x1, y1 = box
-    np.testing.assert_array_equal(select_in_box(x, y, *box), np.flatnonzero((x >= x0) & (x < x1) & (y >= y0) & (y < y1)))
+    inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+    np.testing.assert_array_equal(select_in_box(x, y, *box, 1), np.flatnonzero(inside))
+    every_third = np.zeros(x.size, bool)
+    every_third[::3] = True
+    np.testing.assert_array_equal(select_in_box(x, y, *box, 3), np.flatnonzero(inside & every_third))
 
 
 def test_imager_hands_out_the_window_events_of_a_box_after_a_time():

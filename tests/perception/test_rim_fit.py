@@ -116,3 +116,16 @@ def test_margins_scale_with_the_lens_and_the_rim_widths_do_not():
     scaled = RimFitConfig().scaled(0.5)
     assert scaled.gate_margin_px == 3.0 and scaled.centre_shift_margin_px == 1.0
     assert scaled.rim_sigmas_px == RimFitConfig().rim_sigmas_px
+
+
+def test_thinning_keeps_twice_max_events_spread_over_time_and_sets_the_next_stride():
+    fitter = RimFitter(CAMERA, DIAMETER, RimFitConfig(max_events=100))
+    t = np.arange(5000, dtype=np.int64)
+    x = y = np.zeros(5000, np.int16)
+    _, _, kept = fitter.thinned(x, y, t)
+    assert kept.size == 200 and kept[0] == 0 and kept[-1] == 4999
+    assert fitter.stride == 25  # the next gather looks at every 25th event: about 200 again
+    fitter.thinned(x[:40], y[:40], t[:40])  # 40 found at that stride: about 1000 in the box
+    assert fitter.stride == 5
+    fitter.thinned(x[:5], y[:5], t[:5])  # a quiet box: back to every event
+    assert fitter.stride == 1
