@@ -107,6 +107,16 @@ class CameraModel:
         pixels, _ = cv2.projectPoints(points, np.zeros(3), np.zeros(3), self.K, np.asarray(self.dist))
         return pixels.reshape(-1, 2)
 
+    def distort_point(self, x: float, y: float) -> tuple[float, float]:
+        """:meth:`distort_normalised` of one point, in scalars (OpenCV's model written out: once per detection,
+        where ``cv2.projectPoints`` and its arrays cost tens of microseconds)."""
+        k1, k2, p1, p2, k3, k4, k5, k6 = (*self.dist, 0.0, 0.0, 0.0, 0.0)[:8] if len(self.dist) < 8 else self.dist
+        r2 = x * x + y * y
+        radial = (1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))) / (1.0 + r2 * (k4 + r2 * (k5 + r2 * k6)))
+        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+        return self.fx * xd + self.cx, self.fy * yd + self.cy
+
     def backproject(self, u: float, v: float, depth: float) -> np.ndarray:
         """3D point (camera frame, metres) at ``depth`` along the ray of rectified pixel (u, v)."""
         return depth * np.array([(u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0])

@@ -234,7 +234,7 @@ class RimFitter:
 
     def sensor_gate(self, point_camera: np.ndarray) -> tuple[int, int, int, int]:
         """(x0, y0, x1, y1), end exclusive, of the sensor pixels whose events the fit of ``point_camera`` may take."""
-        centre = self.camera.distort_normalised((point_camera[:2] / point_camera[2]).reshape(1, 2))[0]
+        centre = self.camera.distort_point(point_camera[0] / point_camera[2], point_camera[1] / point_camera[2])
         reach = self._gate_px(point_camera) + 4.0  # + the lens distortion across the gate
         return (int(math.floor(centre[0] - reach)), int(math.floor(centre[1] - reach)),
                 int(math.ceil(centre[0] + reach)) + 1, int(math.ceil(centre[1] + reach)) + 1)
