@@ -86,10 +86,10 @@ def centred_view(pixels: np.ndarray, center: tuple[float, float], camera: Camera
 # Compiled (or loaded from numba's cache) at import, as the across-motion size below: the arrays
 # are a hull's few dozen vertices, and in numpy the view and the extents were about 30 small-array
 # calls per box (0.1 ms per update at 2 Mev/s, stage timers).
-@numba.njit("void(f8[:, ::1], f8, f8, f8, f8, f8, f8, f8, f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
-def _centred_view(pixels, center_x, center_y, fx, fy, cx, cy, focal, view, rotation) -> None:
-    """:func:`centred_view` into ``view`` (N, 2) and ``rotation`` (3, 3)."""
-    ax, ay = (center_x - cx) / fx, (center_y - cy) / fy
+@numba.njit("void(f8, f8, f8[:, ::1])", cache=True, nogil=True)
+def view_rotation(ax: float, ay: float, rotation: np.ndarray) -> None:
+    """Into ``rotation`` (3, 3; rows: its axes in the camera frame) the virtual camera of
+    :func:`centred_view` whose optical axis is the normalised ray (ax, ay, 1)."""
     norm = np.sqrt(ax * ax + ay * ay + 1.0)
     ax, ay, az = ax / norm, ay / norm, 1.0 / norm
     horizontal = np.sqrt(ax * ax + az * az)  # > 0: the axis lies within the field of view
@@ -98,6 +98,12 @@ def _centred_view(pixels, center_x, center_y, fx, fy, cx, cy, focal, view, rotat
     rotation[1, 1] = az * rotation[0, 0] - ax * rotation[0, 2]
     rotation[1, 2] = -ay * rotation[0, 0]
     rotation[2, 0], rotation[2, 1], rotation[2, 2] = ax, ay, az
+
+
+@numba.njit("void(f8[:, ::1], f8, f8, f8, f8, f8, f8, f8, f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
+def _centred_view(pixels, center_x, center_y, fx, fy, cx, cy, focal, view, rotation) -> None:
+    """:func:`centred_view` into ``view`` (N, 2) and ``rotation`` (3, 3)."""
+    view_rotation((center_x - cx) / fx, (center_y - cy) / fy, rotation)
     for i in range(pixels.shape[0]):
         x, y = (pixels[i, 0] - cx) / fx, (pixels[i, 1] - cy) / fy  # the normalised ray (x, y, 1)
         rx = rotation[0, 0] * x + rotation[0, 1] * y + rotation[0, 2]

@@ -234,7 +234,7 @@ class Frontend:
         x, y, t = self._rim.thinned(*self._imager.events_in(*self._rim.sensor_gate(point), t_end - self._rim.config.span_us, self._rim.stride))
         angles = self._camera_angle(np.append(t, t_end))
         track = self._throw.arrays()
-        recent = track.t_us > t_end - self.config.window_us if len(track.t_us) and not self._throw.ended else np.zeros(len(track.t_us), bool)
+        recent = (track.t_us > t_end - self.config.window_us) & (not self._throw.ended)
         track_camera = (track.points[recent] - T_world_camera[:3, 3]) @ T_world_camera[:3, :3]
         return self._rim.refine(point, x, y, t, angles[:-1] - angles[-1], t_end, track.t_us[recent], track_camera)
 

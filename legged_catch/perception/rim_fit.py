@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from legged_catch.perception.camera import CameraModel
+from legged_catch.perception.depth import view_rotation
 
 
 @dataclass(frozen=True)
@@ -169,14 +170,8 @@ def refine_kernel(point: np.ndarray, x: np.ndarray, y: np.ndarray, t_us: np.ndar
     """:meth:`RimFitter.refine` after the gate's size: the view, the events in it, the track's start, the fit and
     its checks in one compiled call (in numpy, some 40 small-array calls). Returns the bearing (unit) scaled to
     the fit's radius in pixels (the caller turns it into a range), and whether the fit passed."""
-    ax, ay = point[0] / point[2], point[1] / point[2]  # the virtual camera's axis (depth.centred_view)
-    norm = math.sqrt(ax * ax + ay * ay + 1.0)
-    ax, ay, az = ax / norm, ay / norm, 1.0 / norm
-    horizontal = math.sqrt(ax * ax + az * az)
     view = np.empty((3, 3))
-    view[0, 0], view[0, 1], view[0, 2] = az / horizontal, 0.0, -ax / horizontal
-    view[1, 0], view[1, 1], view[1, 2] = ay * view[0, 2], az * view[0, 0] - ax * view[0, 2], -ay * view[0, 0]
-    view[2, 0], view[2, 1], view[2, 2] = ax, ay, az
+    view_rotation(point[0] / point[2], point[1] / point[2], view)  # the virtual camera turned to the ball
     result = np.zeros(3)
     points, tau = events_in_view(x, y, t_us, t_end_us, bearings, sensor_width, turn_to_end, view, focal_px, gate_px)
     n = tau.size
@@ -235,7 +230,7 @@ class RimFitter:
     def sensor_gate(self, point_camera: np.ndarray) -> tuple[int, int, int, int]:
         """(x0, y0, x1, y1), end exclusive, of the sensor pixels whose events the fit of ``point_camera`` may take."""
         centre = self.camera.distort_point(point_camera[0] / point_camera[2], point_camera[1] / point_camera[2])
-        reach = self._gate_px(point_camera) + 4.0  # + the lens distortion across the gate
+        reach = self._gate_px(self._radius_px(float(np.linalg.norm(point_camera)))) + 4.0  # + the lens distortion across the gate
         return (int(math.floor(centre[0] - reach)), int(math.floor(centre[1] - reach)),
                 int(math.ceil(centre[0] + reach)) + 1, int(math.ceil(centre[1] + reach)) + 1)
 
@@ -253,8 +248,8 @@ class RimFitter:
     def _radius_px(self, range_m: float) -> float:
         return self.camera.focal_length * math.tan(math.asin(min(self.radius_m / range_m, 0.99)))
 
-    def _gate_px(self, point_camera: np.ndarray) -> float:
-        return self.config.gate_radii * self._radius_px(float(np.linalg.norm(point_camera))) + self.config.gate_margin_px
+    def _gate_px(self, radius_px: float) -> float:
+        return self.config.gate_radii * radius_px + self.config.gate_margin_px
 
     def refine(self, point_camera: np.ndarray, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, turn_to_end: np.ndarray,
                t_end_us: int, track_t_us: np.ndarray, track_camera: np.ndarray) -> np.ndarray:
@@ -268,7 +263,7 @@ class RimFitter:
             np.asarray(point_camera, np.float64), np.ascontiguousarray(x, np.int16), np.ascontiguousarray(y, np.int16),
             np.ascontiguousarray(t_us, np.int64), np.ascontiguousarray(turn_to_end, np.float64), int(t_end_us),
             np.ascontiguousarray(track_t_us, np.int64), np.ascontiguousarray(track_camera, np.float64), self._bearings, self.camera.width, f,
-            radius, config.gate_radii * radius + config.gate_margin_px, self._sigmas, config.gauss_newton_steps, config.min_events,
+            radius, self._gate_px(radius), self._sigmas, config.gauss_newton_steps, config.min_events,
             config.max_events, config.min_rim_weight, *config.radius_ratio_range, config.max_centre_shift_radii, config.centre_shift_margin_px)
         if not refined:
             self.n_kept += 1
