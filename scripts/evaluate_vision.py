@@ -84,6 +84,9 @@ def parse_args() -> argparse.Namespace:
     gates.add_argument("--theta0", type=float, default=SegmentationConfig.theta0, help="moving-pixel threshold on rho at rest (perception/segmentation.py)")
     gates.add_argument("--open-px", type=int, default=SegmentationConfig.open_px, help="opening kernel of the moving mask, pixels")
     gates.add_argument("--rim-fit", choices=("on", "off"), default="on" if RimFitConfig.enabled else "off", help="refine each detected ball by the circle of its rim's events (perception/rim_fit.py); off also takes the mask's range noise model unless --depth-*-sigma are given")
+    gates.add_argument("--range-sigma-scale", type=float, default=RimFitConfig.range_sigma_scale,
+                       help="each rim-fitted range's noise in the gravity refit: the fit's own relative std times this "
+                            "(0: the refit's fixed --depth-*-sigma for every detection)")
     gates.add_argument("--ball-choice", choices=("on", "off"), default="on" if BallChoiceConfig.enabled else "off", help="prefer the box near the throw's predicted ball to the largest (perception/ball_choice.py)")
     gates.add_argument("--acquisition-open-px", type=int, default=ACQUISITION_SEGMENTATION.open_px, help="opening kernel of the mask until a throw is established, pixels (0: the mask's own; FrontendConfig.acquisition_segmentation)")
     gates.add_argument("--acquisition-detections", type=int, default=FrontendConfig.acquisition_detections, help="detections that establish a throw")
@@ -189,6 +192,8 @@ def main() -> None:
     args = parse_args()
     if args.throws_per_cell < 1:
         raise SystemExit("--throws-per-cell must be at least 1")
+    if not args.range_sigma_scale >= 0:
+        raise SystemExit(f"--range-sigma-scale must be >= 0 (0: the refit's fixed noise), got {args.range_sigma_scale}")
     cells = PAPER_TABLE
     range_noise = {**({} if args.rim_fit == "on" else MASK_RANGE_NOISE),
                    **{name: value for name, value in (("depth_noise_sigma", args.depth_noise_sigma), ("depth_far_sigma", args.depth_far_sigma)) if value is not None}}
@@ -220,7 +225,7 @@ def main() -> None:
         tic = time.perf_counter()
         frontend = frontend_for(recording, args.refit, args.size_estimator, args.sigma_z2, ballistic, args.centre, acceptance, args.min_size_px,
                                 noise_filter, throw, segmentation, ball_choice=BallChoiceConfig(enabled=args.ball_choice == "on"),
-                                rim_fit=RimFitConfig(enabled=args.rim_fit == "on"), **acquisition)
+                                rim_fit=RimFitConfig(enabled=args.rim_fit == "on", range_sigma_scale=args.range_sigma_scale or None), **acquisition)
         result = replay(recording, frontend, args.rate_hz)
         frontend_s += time.perf_counter() - tic
         for index in indices:

@@ -47,8 +47,9 @@ class BallisticFitConfig:
     their sign over many windows; ``depth_bias_sigma``), estimated as a seventh unknown, plus
     independent noise per detection: ``depth_noise_sigma`` for ranges that read closer than the fit and
     ``depth_far_sigma`` for those that read farther, since a fragment of the ball reads too small, hence
-    too far. The defaults are for ranges refined by the rim's events (rim_fit.py: MAD about 1 %, a rare
-    fragment left); for the mask's extent alone (``RimFitConfig(enabled=False)``: MAD about 3-4 %, a tail
+    too far. A detection may bring its own noise (``fit_ballistic``'s ``range_sigma``: the rim fit's covariance,
+    rim_fit.py), which replaces ``depth_noise_sigma`` and scales ``depth_far_sigma`` alike. The defaults are for
+    ranges refined by the rim's events without it (MAD about 1 %, a rare fragment left); for the mask's extent alone (``RimFitConfig(enabled=False)``: MAD about 3-4 %, a tail
     of fragments) ``MASK_RANGE_NOISE`` (docs/experiments/perception.md: "Bearings and gravity", and session 20).
     The solver stops when the Gauss-Newton step left is under ``step_tolerance`` of the fit's own
     standard deviation along it (the Newton decrement), or after ``max_evaluations`` of the cost.
@@ -134,13 +135,15 @@ def fit_ballistic(
     focal_px: float,
     config: BallisticFitConfig,
     gravity=GRAVITY_WORLD_M_S2,
+    range_sigma: np.ndarray | None = None,
 ) -> BallisticFit | None:
     """(p0, v0) of ``p(tau) = p0 + v0 tau + g tau^2 / 2`` fitted to the bearings of the detections.
 
     ``tau`` (N,) seconds from the trajectory's t0; ``points_world`` (N, 3) the size-based
     detections, seen by cameras with rotations ``rotations_wc`` (N, 3, 3) and centres
     ``camera_positions`` (N, 3); their bearings are the observations and their ranges the
-    prior. None when there are fewer than 3 distinct times (bearings of two detections do not
+    prior. ``range_sigma`` (N,): each range's own relative noise, for those that read closer than the fit (those
+    that read farther: times ``depth_far_sigma / depth_noise_sigma``); NaN or None: the config's. None when there are fewer than 3 distinct times (bearings of two detections do not
     fix a parabola), a detection lies behind its camera or the start puts the ball behind one,
     or the normal equations are singular (reaching ``max_evaluations`` keeps the improved fit).
     """
@@ -156,11 +159,22 @@ def fit_ballistic(
     image_xy, log_range, gravity_term, to_camera = np.empty((n, 2)), np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3))
     if not _observations(tau, points, rotations, positions, np.asarray(gravity, dtype=float).reshape(3), image_xy, log_range, gravity_term, to_camera):
         return None
-    weights = np.array([focal_px / config.bearing_sigma_px, 1.0 / config.depth_noise_sigma, 1.0 / config.depth_far_sigma, 1.0 / config.depth_bias_sigma])
+    weights = np.array([focal_px / config.bearing_sigma_px, 1.0 / config.depth_bias_sigma])
+    range_weights = np.empty((n, 2))
+    range_weights[:, 0], range_weights[:, 1] = 1.0 / config.depth_noise_sigma, 1.0 / config.depth_far_sigma
+    if range_sigma is not None:
+        own = np.asarray(range_sigma, dtype=float)
+        if own.shape != (n,):
+            raise ValueError(f"range_sigma must be (N,) = ({n},), got {own.shape}")
+        if (own <= 0).any():
+            raise ValueError("range_sigma must be positive (or NaN: the config's)")
+        given = ~np.isnan(own)
+        range_weights[given, 0] = 1.0 / own[given]
+        range_weights[given, 1] = 1.0 / (own[given] * (config.depth_far_sigma / config.depth_noise_sigma))
     params, inverse_hessian = np.empty(7), np.empty((7, 7))
     if not _minimise(
         start, tau, image_xy, log_range, gravity_term, to_camera,
-        weights, config.loss_scale**2, LOSSES[config.loss], config.max_evaluations, config.step_tolerance**2, params, inverse_hessian,
+        weights, range_weights, config.loss_scale**2, LOSSES[config.loss], config.max_evaluations, config.step_tolerance**2, params, inverse_hessian,
     ):
         return None
     # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
@@ -223,15 +237,16 @@ def _add_residual(residual: float, row: np.ndarray, loss_scale_sq: float, loss: 
 
 
 @numba.njit(cache=True, nogil=True)
-def _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, gradient, hessian) -> float:
+def _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weights, range_weights, loss_scale_sq, loss, gradient, hessian) -> float:
     """Robust cost of ``params`` (p0, v0, size bias), with its gradient and Gauss-Newton Hessian
     written into ``gradient`` and ``hessian``; inf if the ball would be behind a camera.
 
     Per detection: two bearing residuals, d(q_xy / q_z)/dp0 = (camera x, y axis - image xy *
     z axis) / q_z, and a one-sided log-range one, d(log |q|)/dp0 = relative / |relative|^2 (a
-    rotation keeps lengths); d/dv0 = tau d/dp0. Then the size bias's prior.
+    rotation keeps lengths); d/dv0 = tau d/dp0. Then the size bias's prior. ``weights``: the bearings' and the
+    bias prior's; ``range_weights`` (N, 2): each range's when it reads closer / farther than the fit.
     """
-    bearing_weight, near_weight, far_weight, bias_weight = weights[0], weights[1], weights[2], weights[3]
+    bearing_weight, bias_weight = weights[0], weights[1]
     gradient[:] = 0.0
     hessian[:] = 0.0
     row = np.zeros(7)
@@ -259,7 +274,7 @@ def _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weight
         cost += _add_residual((y - image_xy[i, 1]) * bearing_weight, row, loss_scale_sq, loss, gradient, hessian)
         squared_range = relative[0] * relative[0] + relative[1] * relative[1] + relative[2] * relative[2]
         range_error = 0.5 * np.log(squared_range) + params[6] - log_range[i]
-        range_weight = far_weight if range_error < 0.0 else near_weight  # one-sided: reads farther than the fit
+        range_weight = range_weights[i, 1] if range_error < 0.0 else range_weights[i, 0]  # one-sided: reads farther than the fit
         for k in range(3):
             row[k] = relative[k] * range_weight / squared_range
             row[3 + k] = t * row[k]
@@ -310,8 +325,8 @@ def _solve_in_place(matrix: np.ndarray, rhs: np.ndarray) -> bool:
 
 
 # Compiled (or loaded from numba's cache) at import, not at a throw's first refit: 0.4-0.6 s here.
-@numba.njit("b1(f8[:], f8[:], f8[:, :], f8[:], f8[:, :], f8[:, :, :], f8[:], f8, i8, i8, f8, f8[:], f8[:, ::1])", cache=True, nogil=True)
-def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, max_evaluations, step_tolerance_sq, params,
+@numba.njit("b1(f8[:], f8[:], f8[:, :], f8[:], f8[:, :], f8[:, :, :], f8[:], f8[:, :], f8, i8, i8, f8, f8[:], f8[:, ::1])", cache=True, nogil=True)
+def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights, range_weights, loss_scale_sq, loss, max_evaluations, step_tolerance_sq, params,
               inverse_hessian) -> bool:
     """Minimise the robust cost from ``start`` (7,): Gauss-Newton, damped (Levenberg-Marquardt)
     after a step that does not lower the cost, until the Newton decrement (the step left, in the
@@ -321,7 +336,7 @@ def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights,
     gradient, trial_gradient, hessian, trial_hessian = np.empty(7), np.empty(7), np.empty((7, 7)), np.empty((7, 7))
     step = np.empty((7, 1))
     params[:] = start
-    cost = _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, gradient, hessian)
+    cost = _linearise(params, tau, image_xy, log_range, gravity_term, to_camera, weights, range_weights, loss_scale_sq, loss, gradient, hessian)
     if cost == np.inf:
         return False
     damping = 0.0
@@ -339,7 +354,7 @@ def _minimise(start, tau, image_xy, log_range, gravity_term, to_camera, weights,
         if damping == 0.0 and decrement < step_tolerance_sq:
             break
         trial = params + step[:, 0]
-        trial_cost = _linearise(trial, tau, image_xy, log_range, gravity_term, to_camera, weights, loss_scale_sq, loss, trial_gradient, trial_hessian)
+        trial_cost = _linearise(trial, tau, image_xy, log_range, gravity_term, to_camera, weights, range_weights, loss_scale_sq, loss, trial_gradient, trial_hessian)
         if trial_cost <= cost:
             cost = trial_cost
             params[:], gradient[:], hessian[:] = trial, trial_gradient, trial_hessian

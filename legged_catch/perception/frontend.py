@@ -9,6 +9,7 @@ bearings with gravity fixing the scale -> impact point -> median.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -177,9 +178,9 @@ class Frontend:
         self._imaged_until_us = t_end
         image = self._imager.image(t_start, t_end, self._camera_angle(np.array([t_end]))[0])
         T_world_camera, T_world_base = self._poses.at(t_end)
-        box_point = self._detect(image, t_start, t_end, T_world_camera) if self._imager.n_events >= self.config.min_events else None
+        box_point, range_sigma = self._detect(image, t_start, t_end, T_world_camera) if self._imager.n_events >= self.config.min_events else (None, math.nan)
         point_world = None if box_point is None else T_world_camera[:3, :3] @ box_point + T_world_camera[:3, 3]
-        if self._throw.record(t_end, point_world, T_world_camera, self._on_published_path):
+        if self._throw.record(t_end, point_world, T_world_camera, self._on_published_path, range_sigma):
             self._forget_estimate()
         detections = self._throw.arrays()  # stacked once per update: the refit and the estimate read it
         if point_world is not None and self._throw.ready:
@@ -209,8 +210,9 @@ class Frontend:
             point = self._throw.arrays().points[-1]
         return T_world_camera[:3, :3].T @ (point - T_world_camera[:3, 3])
 
-    def _detect(self, image: TimestampImage, t_start: int, t_end: int, T_world_camera: np.ndarray) -> np.ndarray | None:
-        """Ball centre in the camera frame at ``t_end`` (the camera's pose then: ``T_world_camera``), or None."""
+    def _detect(self, image: TimestampImage, t_start: int, t_end: int, T_world_camera: np.ndarray) -> tuple[np.ndarray | None, float]:
+        """Ball centre in the camera frame at ``t_end`` (the camera's pose then: ``T_world_camera``), or None, and its
+        range's relative noise (NaN: the refit's noise model)."""
         config = self.config
         gyro = self._imu.mean_gyro(t_start, t_end) if config.motion_compensation else np.zeros(3)
         foreground = moving_mask(image, gyro, self._segmentation(t_end))
@@ -220,17 +222,17 @@ class Frontend:
         self._previous_image = image
         if not foreground.any():
             self.last_boxes = []
-            return None
+            return None, math.nan
         flow_u, flow_v = foreground_flow(previous, image.normalised_t, foreground, self._flow)
         # Boxes are found in the image's (anchor) frame and measured in the current camera.
         self.last_boxes = [box.transformed(image.to_camera) for box in detect_objects(foreground, flow_u, flow_v, self._clustering)]
         point = choose_ball(self.last_boxes, self._predicted_ball(t_end, T_world_camera), config.camera, config.ball_diameter,
                             self._depth, self._ball_choice)
-        return point if point is None or self._rim is None else self._fit_rim(point, t_end, T_world_camera)
+        return (point, math.nan) if point is None or self._rim is None else self._fit_rim(point, t_end, T_world_camera)
 
-    def _fit_rim(self, point: np.ndarray, t_end: int, T_world_camera: np.ndarray) -> np.ndarray:
+    def _fit_rim(self, point: np.ndarray, t_end: int, T_world_camera: np.ndarray) -> tuple[np.ndarray, float]:
         """``point`` (the mask's ball, camera frame) refined by the circle of its rim's events (rim_fit.py),
-        started from the throw's detections of the window where it has them."""
+        started from the throw's detections of the window where it has them, and its range's relative noise."""
         x, y, t = self._rim.thinned(*self._imager.events_in(*self._rim.sensor_gate(point), t_end - self._rim.config.span_us, self._rim.stride))
         angles = self._camera_angle(np.append(t, t_end))
         track = self._throw.arrays()
@@ -272,6 +274,7 @@ class Frontend:
         fitted = fit_ballistic(
             tau, detections.points[inliers], detections.rotations[inliers], detections.camera_positions[inliers],
             (trajectory.p0, trajectory.v0), self.config.camera.focal_length, self.config.ballistic, self.config.gravity_world,
+            detections.range_sigma[inliers],
         )
         return (trajectory, None) if fitted is None else (Trajectory(fitted.p0, fitted.v0, trajectory.t0_us), fitted.covariance)
 

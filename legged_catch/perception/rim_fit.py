@@ -13,7 +13,8 @@ step on the rim's weighted distances, with the rim's width annealed from a pixel
 the throw's own track where it has one (the line through its detections of the window), which it needs: a
 circle fitted from the detection alone often settles on the wrong rim (the probe on the fast tuning throws,
 detections 4-8: size MAD 2.7 % from the detection, 0.9 % from the track, against 3.9 % for the mask;
-docs/experiments/perception.md, session 20).
+docs/experiments/perception.md, session 20). The fit's covariance gives each range its own noise for the gravity
+refit: its radius std ranks the detections by their true error (session 21).
 """
 
 from __future__ import annotations
@@ -51,6 +52,10 @@ class RimFitConfig:
     radius_ratio_range: tuple[float, float] = (0.7, 2.0)  # the fit's radius against the mask's (fragments read small)
     max_centre_shift_radii: float = 0.5  # the fit's centre from the mask's, plus centre_shift_margin_px
     centre_shift_margin_px: float = 2.0  # scaled with the camera
+    # The range's noise for the gravity refit, per detection: the fit's own relative std of its radius times
+    # range_sigma_scale, at least range_sigma_floor. None: the refit's fixed noise model for every detection.
+    range_sigma_scale: float | None = 1.0
+    range_sigma_floor: float = 0.005
 
     def scaled(self, pixels_per_pixel: float) -> "RimFitConfig":
         """The margins for a camera with ``pixels_per_pixel`` of its pixels per one of these (the rim's widths
@@ -70,6 +75,10 @@ class RimFitConfig:
             raise ValueError(f"radius_ratio_range must satisfy 0 < low < 1 < high, got {self.radius_ratio_range}")
         if self.span_us <= 0 or self.max_events < self.min_events:
             raise ValueError(f"need span_us > 0 and max_events >= min_events, got {self.span_us}, {self.max_events} < {self.min_events}")
+        if self.range_sigma_scale is not None and not (np.isfinite(self.range_sigma_scale) and self.range_sigma_scale > 0):
+            raise ValueError(f"range_sigma_scale must be a positive number or None, got {self.range_sigma_scale}")
+        if not (np.isfinite(self.range_sigma_floor) and self.range_sigma_floor > 0):
+            raise ValueError(f"range_sigma_floor must be a positive number, got {self.range_sigma_floor}")
         if self.min_events < 6 or self.gauss_newton_steps < 1 or not 0 <= self.min_rim_weight < 1:
             raise ValueError(f"need min_events >= 6, gauss_newton_steps >= 1 and min_rim_weight in [0, 1), got "
                              f"{self.min_events}, {self.gauss_newton_steps}, {self.min_rim_weight}")
@@ -78,12 +87,13 @@ class RimFitConfig:
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
 
 
-@numba.njit("Tuple((f8[::1], f8))(f8[:, ::1], f8[::1], f8[::1], f8, f8[::1], i8)", cache=True, nogil=True, error_model="numpy")
+@numba.njit("Tuple((f8[::1], f8, f8))(f8[:, ::1], f8[::1], f8[::1], f8, f8[::1], i8)", cache=True, nogil=True, error_model="numpy")
 def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, gate_area: float, sigmas: np.ndarray,
-                      gauss_newton_steps: int) -> tuple[np.ndarray, float]:
+                      gauss_newton_steps: int) -> tuple[np.ndarray, float, float]:
     """(cx, cy, vx, vy, r, rdot) of the circle ``|p - c - v tau| = r + rdot tau`` fitted to the events at
-    ``points`` (N, 2) px and times ``tau`` (N,) (ms, <= 0), starting from ``initial``, and the share of the
-    events on its rim. Expectation-maximisation of the rim / inside / background mixture, one expectation
+    ``points`` (N, 2) px and times ``tau`` (N,) (ms, <= 0), starting from ``initial``, the share of the
+    events on its rim and the fit's own standard deviation of ``r`` (px; the weighted least squares'
+    covariance at the last expectation's weights, scaled by their residual variance). Expectation-maximisation of the rim / inside / background mixture, one expectation
     per entry of ``sigmas`` (the rim's std, px); ``gate_area`` (px^2) is the background's support. A rim
     model wider than the rim lets the texture just inside it pull the circle in: on an exact rim (events at
     the pixel centres the circle crosses) a final std of 0.35 px reads the radius 2-2.5 % small."""
@@ -131,7 +141,25 @@ def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, 
             q += step
             if np.abs(step).max() < 1e-3:
                 break
-    return q, w_rim
+    normal[:] = 0.0
+    squares = weights = 0.0
+    for i in range(n):  # the covariance at the fitted circle
+        dx, dy = points[i, 0] - q[0] - q[2] * tau[i], points[i, 1] - q[1] - q[3] * tau[i]
+        d = max(math.sqrt(dx * dx + dy * dy), 1e-9)
+        e = d - q[4] - q[5] * tau[i]
+        ux, uy = dx / d, dy / d
+        jacobian[0], jacobian[1], jacobian[2], jacobian[3], jacobian[4], jacobian[5] = -ux, -uy, -ux * tau[i], -uy * tau[i], -1.0, -tau[i]
+        for a in range(6):
+            for b in range(6):
+                normal[a, b] += weight[i] * jacobian[a] * jacobian[b]
+        squares += weight[i] * e * e
+        weights += weight[i]
+    for a in range(6):
+        normal[a, a] += 1e-9 * (np.trace(normal) + 1.0)
+    unit = np.zeros(6)
+    unit[4] = 1.0
+    radius_variance = np.linalg.solve(normal, unit)[4] * squares / max(weights - 6.0, 1.0)
+    return q, w_rim, math.sqrt(max(radius_variance, 0.0))
 
 
 @numba.njit("Tuple((f8[:, ::1], f8[::1]))(i2[::1], i2[::1], i8[::1], i8, f4[:, ::1], i8, f8[:, ::1], f8[:, ::1], f8, f8)",
@@ -160,23 +188,24 @@ def events_in_view(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t_end_us: int
     return points[:m], tau[:m]
 
 
-@numba.njit("Tuple((f8[::1], b1))(f8[::1], i2[::1], i2[::1], i8[::1], f8[:, ::1], i8, i8[::1], f8[:, ::1], f4[:, ::1], i8, f8, f8, f8, "
+@numba.njit("Tuple((f8[::1], f8, b1))(f8[::1], i2[::1], i2[::1], i8[::1], f8[:, ::1], i8, i8[::1], f8[:, ::1], f4[:, ::1], i8, f8, f8, f8, "
             "f8[::1], i8, i8, i8, f8, f8, f8, f8, f8)", cache=True, nogil=True, error_model="numpy")
 def refine_kernel(point: np.ndarray, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, turn_to_end: np.ndarray, t_end_us: int,
                   track_t_us: np.ndarray, track_camera: np.ndarray, bearings: np.ndarray, sensor_width: int, focal_px: float,
                   radius_px: float, gate_px: float, sigmas: np.ndarray, gauss_newton_steps: int, min_events: int, max_events: int,
                   min_rim_weight: float, ratio_low: float, ratio_high: float, max_shift_radii: float, shift_margin_px: float,
-                  ) -> tuple[np.ndarray, bool]:
+                  ) -> tuple[np.ndarray, float, bool]:
     """:meth:`RimFitter.refine` after the gate's size: the view, the events in it, the track's start, the fit and
     its checks in one compiled call (in numpy, some 40 small-array calls). Returns the bearing (unit) scaled to
-    the fit's radius in pixels (the caller turns it into a range), and whether the fit passed."""
+    the fit's radius in pixels (the caller turns it into a range), the radius' own relative standard deviation
+    and whether the fit passed."""
     view = np.empty((3, 3))
     view_rotation(point[0] / point[2], point[1] / point[2], view)  # the virtual camera turned to the ball
     result = np.zeros(3)
     points, tau = events_in_view(x, y, t_us, t_end_us, bearings, sensor_width, turn_to_end, view, focal_px, gate_px)
     n = tau.size
     if n < min_events:
-        return result, False
+        return result, 0.0, False
     if n > max_events:  # evenly spread over them (np.linspace's indices)
         step = (n - 1) / (max_events - 1)
         for i in range(max_events):
@@ -200,18 +229,18 @@ def refine_kernel(point: np.ndarray, x: np.ndarray, y: np.ndarray, t_us: np.ndar
         vx = ((times - mean_t) * (track[:, 0] - mean_x)).sum() / spread if spread > 0 else 0.0
         vy = ((times - mean_t) * (track[:, 1] - mean_y)).sum() / spread if spread > 0 else 0.0
         initial[0], initial[1], initial[2], initial[3] = mean_x - vx * mean_t, mean_y - vy * mean_t, vx, vy
-    q, rim_weight = fit_moving_circle(points, tau, initial, math.pi * gate_px * gate_px, sigmas, gauss_newton_steps)
+    q, rim_weight, radius_sigma = fit_moving_circle(points, tau, initial, math.pi * gate_px * gate_px, sigmas, gauss_newton_steps)
     finite = True
     for k in range(6):
         finite &= np.isfinite(q[k])
     if not (finite and rim_weight >= min_rim_weight and ratio_low < q[4] / radius_px < ratio_high
             and math.hypot(q[0], q[1]) < max_shift_radii * radius_px + shift_margin_px):
-        return result, False
+        return result, 0.0, False
     ray = np.array([q[0] / focal_px, q[1] / focal_px, 1.0])
     for a in range(3):
         result[a] = view[0, a] * ray[0] + view[1, a] * ray[1] + view[2, a] * ray[2]
     result *= q[4] / math.sqrt((result * result).sum())
-    return result, True
+    return result, radius_sigma / q[4], True
 
 
 class RimFitter:
@@ -252,14 +281,15 @@ class RimFitter:
         return self.config.gate_radii * radius_px + self.config.gate_margin_px
 
     def refine(self, point_camera: np.ndarray, x: np.ndarray, y: np.ndarray, t_us: np.ndarray, turn_to_end: np.ndarray,
-               t_end_us: int, track_t_us: np.ndarray, track_camera: np.ndarray) -> np.ndarray:
+               t_end_us: int, track_t_us: np.ndarray, track_camera: np.ndarray) -> tuple[np.ndarray, float]:
         """The ball's centre (camera frame at ``t_end_us``) from the rim of the events (sensor pixels ``x``,
         ``y`` at ``t_us``, turned into the end camera by the rotation vectors ``turn_to_end`` (N, 3), to
-        first order) near ``point_camera``, the mask's ball; ``point_camera`` itself when no rim is found.
+        first order) near ``point_camera``, the mask's ball, and its range's relative standard deviation for the
+        gravity refit; ``point_camera`` itself and NaN (the refit's own noise model) when no rim is found.
         ``track_t_us``, ``track_camera`` (M, 3): the throw's detections of the window, in this camera."""
         config, f = self.config, self.camera.focal_length
         radius = self._radius_px(float(np.linalg.norm(point_camera)))
-        scaled_ray, refined = refine_kernel(
+        scaled_ray, relative_sigma, refined = refine_kernel(
             np.asarray(point_camera, np.float64), np.ascontiguousarray(x, np.int16), np.ascontiguousarray(y, np.int16),
             np.ascontiguousarray(t_us, np.int64), np.ascontiguousarray(turn_to_end, np.float64), int(t_end_us),
             np.ascontiguousarray(track_t_us, np.int64), np.ascontiguousarray(track_camera, np.float64), self._bearings, self.camera.width, f,
@@ -267,7 +297,8 @@ class RimFitter:
             config.max_events, config.min_rim_weight, *config.radius_ratio_range, config.max_centre_shift_radii, config.centre_shift_margin_px)
         if not refined:
             self.n_kept += 1
-            return point_camera
+            return point_camera, math.nan
         self.n_refined += 1
         radius_fit = math.sqrt(scaled_ray @ scaled_ray)
-        return scaled_ray / radius_fit * (self.radius_m / math.sin(math.atan(radius_fit / f)))
+        range_sigma = math.nan if config.range_sigma_scale is None else max(config.range_sigma_scale * relative_sigma, config.range_sigma_floor)
+        return scaled_ray / radius_fit * (self.radius_m / math.sin(math.atan(radius_fit / f))), range_sigma

@@ -10,6 +10,7 @@ before it reaches the robot.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
@@ -56,13 +57,15 @@ class ThrowConfig:
 
 
 class Detections(NamedTuple):
-    """One throw's detections: (N,) times (us), (N, 3) world points, and the (N, 3, 3) rotations
-    and (N, 3) centres of the cameras that saw them (world frame)."""
+    """One throw's detections: (N,) times (us), (N, 3) world points, the (N, 3, 3) rotations
+    and (N, 3) centres of the cameras that saw them (world frame), and (N,) each range's own
+    relative noise (NaN: unknown)."""
 
     t_us: np.ndarray
     points: np.ndarray
     rotations: np.ndarray
     camera_positions: np.ndarray
+    range_sigma: np.ndarray
 
 
 class ThrowTrack:
@@ -80,16 +83,18 @@ class ThrowTrack:
 
     def _new_storage(self) -> Detections:
         capacity = 2 * self._config.max_points
-        return Detections(np.zeros(capacity, dtype=np.int64), np.zeros((capacity, 3)), np.zeros((capacity, 3, 3)), np.zeros((capacity, 3)))
+        return Detections(np.zeros(capacity, dtype=np.int64), np.zeros((capacity, 3)), np.zeros((capacity, 3, 3)), np.zeros((capacity, 3)),
+                          np.full(capacity, np.nan))
 
     def __len__(self) -> int:
         return self._stop - self._start
 
     def record(self, t_us: int, point_world: np.ndarray | None, T_world_camera: np.ndarray,
-               predict: Callable[[int], np.ndarray | None] | None = None) -> bool:
+               predict: Callable[[int], np.ndarray | None] | None = None, range_sigma: float = math.nan) -> bool:
         """Add this update's detection (None = missed) seen from the camera pose ``T_world_camera``
-        (4x4); True when it starts a new throw. ``predict(t_us)``: where the current throw's fitted
-        path puts the ball (None: no fit yet); asked only for a detection after a gap."""
+        (4x4), its range's relative noise ``range_sigma`` (NaN: unknown); True when it starts a new throw.
+        ``predict(t_us)``: where the current throw's fitted path puts the ball (None: no fit yet); asked
+        only for a detection after a gap."""
         if point_world is None:
             self._missed += 1
             return False
@@ -99,10 +104,10 @@ class ThrowTrack:
         if new_throw:
             self.clear()
         self._missed = 0
-        self._append(int(t_us), point_world, T_world_camera)
+        self._append(int(t_us), point_world, T_world_camera, range_sigma)
         return new_throw
 
-    def _append(self, t_us: int, point_world: np.ndarray, pose: np.ndarray) -> None:
+    def _append(self, t_us: int, point_world: np.ndarray, pose: np.ndarray, range_sigma: float) -> None:
         """Write one detection after the current ones (moving them into new arrays when full)."""
         if self._stop == self._storage.t_us.size:
             kept = slice(self._start, self._stop)
@@ -110,8 +115,9 @@ class ThrowTrack:
             for new_field, old_field in zip(self._storage, old):
                 new_field[: self._stop - self._start] = old_field[kept]
             self._start, self._stop = 0, self._stop - self._start
-        t, points, rotations, positions = self._storage
+        t, points, rotations, positions, sigmas = self._storage
         t[self._stop], points[self._stop], rotations[self._stop], positions[self._stop] = t_us, point_world, pose[:3, :3], pose[:3, 3]
+        sigmas[self._stop] = range_sigma
         self._stop += 1
         self._start = max(self._start, self._stop - self._config.max_points)
 

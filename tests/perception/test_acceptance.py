@@ -38,7 +38,7 @@ def _replay(detections: dict[int, np.ndarray], acceptance: AcceptanceConfig):
     push = MedianImpactFilter.push
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(MedianImpactFilter, "push", lambda self, value: (pushed.append(np.array(value)), push(self, value))[1])
-        patch.setattr(Frontend, "_detect", lambda self, image, t_start, t_end, T_world_camera: detections.get(t_end))
+        patch.setattr(Frontend, "_detect", lambda self, image, t_start, t_end, T_world_camera: (detections.get(t_end), float("nan")))
         frontend = Frontend(FrontendConfig(camera=TEST_CAMERA, min_events=0, acceptance=acceptance))
         T_world_camera = np.eye(4)
         T_world_camera[:3, :3] = R_WORLD_CAMERA

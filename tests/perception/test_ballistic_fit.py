@@ -71,6 +71,31 @@ def test_gravity_fit_tolerates_pixel_noise_and_an_outlier():
     assert fitted is not None and _impact_error(fitted.p0, fitted.v0) < 0.05
 
 
+def test_each_range_is_weighed_by_its_own_sigma():
+    """A range that says it is poor (a large own sigma) barely moves the fit; NaN means the config's noise."""
+    tau, points, rotations, cameras = _lob(depth_bias=0.0, n=8)
+    points[2] = cameras[2] + (points[2] - cameras[2]) * 1.3  # one range 30 % far
+    start = least_squares_parabola(tau, points, GRAVITY)
+    config = BallisticFitConfig()
+    trusting = fit_ballistic(tau, points, rotations, cameras, start, FOCAL_PX, config, GRAVITY, np.full(8, 0.005))
+    doubting = fit_ballistic(tau, points, rotations, cameras, start, FOCAL_PX, config, GRAVITY, np.r_[np.full(2, 0.005), 1.0, np.full(5, 0.005)])
+    assert _impact_error(doubting.p0, doubting.v0) < 0.5 * _impact_error(trusting.p0, trusting.v0)
+    unknown = fit_ballistic(tau, points, rotations, cameras, start, FOCAL_PX, config, GRAVITY, np.full(8, np.nan))
+    default = fit_ballistic(tau, points, rotations, cameras, start, FOCAL_PX, config, GRAVITY)
+    np.testing.assert_array_equal(unknown.p0, default.p0)
+    np.testing.assert_array_equal(unknown.covariance, default.covariance)
+    # A tighter own sigma than the config's gives the fit a tighter covariance.
+    assert np.trace(trusting.covariance) < np.trace(default.covariance)
+
+
+def test_range_sigma_of_the_wrong_shape_or_sign_is_refused():
+    tau, points, rotations, cameras = _lob(n=6)
+    with pytest.raises(ValueError, match="range_sigma must be"):
+        fit_ballistic(tau, points, rotations, cameras, (P0, V0), FOCAL_PX, BallisticFitConfig(), GRAVITY, np.full(5, 0.01))
+    with pytest.raises(ValueError, match="range_sigma must be positive"):
+        fit_ballistic(tau, points, rotations, cameras, (P0, V0), FOCAL_PX, BallisticFitConfig(), GRAVITY, np.r_[np.full(5, 0.01), 0.0])
+
+
 def test_too_few_detections_give_none():
     tau, points, rotations, cameras = _lob(n=30)
     initial = (P0, V0)

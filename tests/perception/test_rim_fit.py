@@ -32,11 +32,31 @@ def test_mixture_fit_finds_the_rim_inside_texture_and_background():
     truth = np.array([0.6, -0.4, 0.08, -0.05, 7.0, 0.03])
     points, tau = mixture_events(rng, truth)
     start = np.array([0.0, 0.0, 0.0, 0.0, 6.3, 0.0])  # the mask's ball: a pixel off, its size 10 % small
-    q, rim_weight = fit_moving_circle(points, tau, start, math.pi * 20.0**2, SIGMAS, CONFIG.gauss_newton_steps)
+    q, rim_weight, _ = fit_moving_circle(points, tau, start, math.pi * 20.0**2, SIGMAS, CONFIG.gauss_newton_steps)
     assert abs(q[4] / truth[4] - 1) < 0.01
     assert np.hypot(*(q[:2] - truth[:2])) < 0.1
     assert np.hypot(*(q[2:4] - truth[2:4])) < 0.01
     assert 0.3 < rim_weight < 0.6  # 600 of 1260 events are the rim's
+
+
+def test_the_fits_own_radius_sigma_follows_the_rims_noise_and_event_count():
+    """The refit weighs each range by this std: it must grow with the rim's scatter and shrink with more rim events,
+    and lie near the spread of the radius over independent draws."""
+    truth = np.array([0.0, 0.0, 0.05, 0.0, 7.0, 0.02])
+    start = np.array([0.0, 0.0, 0.05, 0.0, 7.0, 0.0])
+
+    def fits(seed, **kwargs):
+        rng = np.random.default_rng(seed)
+        draws = [fit_moving_circle(*mixture_events(rng, truth, **kwargs), start, math.pi * 20.0**2, SIGMAS, 1) for _ in range(30)]
+        return np.array([q[4] for q, _, _ in draws]), np.array([sigma for _, _, sigma in draws])
+
+    radius_sharp, sigma_sharp = fits(3, rim_noise_px=0.1)
+    radius_blurred, sigma_blurred = fits(3, rim_noise_px=0.4)
+    _, sigma_few = fits(3, rim_noise_px=0.1, n_rim=150, n_inside=150)
+    assert np.median(sigma_blurred) > 1.5 * np.median(sigma_sharp)
+    assert np.median(sigma_few) > 1.5 * np.median(sigma_sharp)
+    for radius, sigma in ((radius_sharp, sigma_sharp), (radius_blurred, sigma_blurred)):
+        assert 0.5 < radius.std() / np.median(sigma) < 2.0
 
 
 def test_a_plain_least_squares_circle_would_read_the_texture_as_a_smaller_ball():
@@ -85,9 +105,10 @@ def test_refine_recovers_the_range_of_a_ball_the_mask_read_8_percent_far():
     detected = ball / true_range * (1.08 * true_range) + np.array([0.002, 0.0, 0.0])  # 8 % far, about 0.3 px aside
     x0, y0, x1, y1 = fitter.sensor_gate(detected)
     inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
-    refined = fitter.refine(detected, x[inside], y[inside], t[inside], np.zeros((inside.sum(), 3)), t_end, np.empty(0, np.int64), np.empty((0, 3)))
+    refined, range_sigma = fitter.refine(detected, x[inside], y[inside], t[inside], np.zeros((inside.sum(), 3)), t_end, np.empty(0, np.int64), np.empty((0, 3)))
     assert fitter.n_refined == 1
     assert abs(np.linalg.norm(refined) / true_range - 1) < 0.03
+    assert RimFitConfig().range_sigma_floor <= range_sigma < 0.03  # its own noise: a per cent or so, not the mask's 4 %
     bearing_error_px = CAMERA.focal_length * np.linalg.norm(refined / np.linalg.norm(refined) - ball / true_range)
     assert bearing_error_px < 0.5
 
@@ -96,8 +117,9 @@ def test_refine_keeps_the_mask_ball_without_enough_events():
     fitter = RimFitter(CAMERA, DIAMETER, RimFitConfig())
     point = np.array([0.0, 0.0, 3.0])
     few = np.full(5, 320, np.int16)
-    kept = fitter.refine(point, few, few - 80, np.arange(5, dtype=np.int64) * 1000, np.zeros((5, 3)), 5000, np.empty(0, np.int64), np.empty((0, 3)))
+    kept, range_sigma = fitter.refine(point, few, few - 80, np.arange(5, dtype=np.int64) * 1000, np.zeros((5, 3)), 5000, np.empty(0, np.int64), np.empty((0, 3)))
     assert kept is point and fitter.n_kept == 1
+    assert math.isnan(range_sigma)  # the refit's own noise model then
 
 
 @pytest.mark.parametrize("bad, message", [
@@ -106,6 +128,8 @@ def test_refine_keeps_the_mask_ball_without_enough_events():
     (dict(rim_sigmas_px=(1.0, float("nan"))), "rim_sigmas_px"),
     (dict(radius_ratio_range=(1.2, 1.4)), "radius_ratio_range"),
     (dict(min_events=2), "min_events"),
+    (dict(range_sigma_scale=0.0), "range_sigma_scale"),
+    (dict(range_sigma_floor=float("nan")), "range_sigma_floor"),
 ])
 def test_config_refuses_bad_values(bad, message):
     with pytest.raises(ValueError, match=message):

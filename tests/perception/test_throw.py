@@ -29,6 +29,13 @@ def test_a_track_is_ready_for_a_fit_after_min_points_detections(min_points):
     assert track.ready
 
 
+def test_the_track_keeps_each_detections_range_sigma():
+    track = ThrowTrack(ThrowConfig(max_points=4))
+    for index, sigma in enumerate([0.01, float("nan"), 0.02, 0.03, 0.04]):
+        track.record(index * 10_000, np.full(3, float(index)), np.eye(4), range_sigma=sigma)
+    np.testing.assert_array_equal(track.arrays().range_sigma, [np.nan, 0.02, 0.03, 0.04])  # the latest max_points
+
+
 def _track_with_a_gap(config: ThrowConfig, predicted: np.ndarray | None) -> tuple[ThrowTrack, bool]:
     """Three detections, then as many misses as end a throw, then one detection at (1, 0, 0)."""
     track = ThrowTrack(config)
