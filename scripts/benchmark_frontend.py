@@ -9,6 +9,8 @@ numpy loads. CPU time (``time.thread_time``) is reported next to wall time becau
 machine the wall time also counts the time the process waits for a core. The real-time
 factor is the step length over the mean CPU time per step (>= 1: the frontend keeps up).
 
+Each rate's stream is timed ``--repeat`` times, a fresh frontend each pass, and the table pools them.
+
 Example: PYTHONPATH=$PWD taskset -c 1 python scripts/benchmark_frontend.py --rates 0.5 2 5 24
 """
 
@@ -39,6 +41,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--gyro", type=float, nargs=3, default=[0.05, 0.12, 0.03], help="camera rate (rad/s, camera frame): body sway")
     parser.add_argument("--gravity-fit", choices=("on", "off"), default="on" if BallisticFitConfig.enabled else "off", help="refit to the bearings with gravity (perception/ballistic_fit.py)")
     parser.add_argument("--rim-fit", choices=("on", "off"), default="on" if RimFitConfig.enabled else "off", help="refine each detection by its rim's events (perception/rim_fit.py)")
+    parser.add_argument("--repeat", type=int, default=3, help="passes over each stream, each with a fresh frontend; the statistics pool their updates "
+                        "(one pass of the 0.25 s stream times 43 updates, and its median moves by tenths of a ms between runs)")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
     parser.add_argument("--scale", type=float, default=1.0, help="camera resolution relative to 640x480 (small for a quick check)")
     return parser.parse_args(argv)
@@ -121,6 +125,8 @@ def benchmark_camera(scale: float) -> CameraModel:
 def main(argv: list[str] | None = None) -> list[dict]:
     """Run the benchmark, print its table and return its rows."""
     args = parse_args(argv)
+    if args.repeat < 1:
+        raise SystemExit(f"--repeat must be at least 1, got {args.repeat}")
     cv2.setNumThreads(args.threads)
     camera = benchmark_camera(args.scale)
     rows, probes = [], {}
@@ -129,16 +135,19 @@ def main(argv: list[str] | None = None) -> list[dict]:
         events = make_stream(args, camera, rate * 1e6, probes)
         print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         for window_ms in args.windows_ms:
-            wall, cpu, detected = time_updates(events, int(window_ms * 1e3), int(step_ms * 1e3), camera, args.gravity_fit == "on", args.rim_fit == "on")
+            passes = [time_updates(events, int(window_ms * 1e3), int(step_ms * 1e3), camera, args.gravity_fit == "on", args.rim_fit == "on")
+                      for _ in range(args.repeat)]
+            wall, cpu, detected = (np.concatenate(column) for column in zip(*passes))
             row = {
                 "rate_mev_s": events.rate_ev_s / 1e6, "window_ms": window_ms, "events_per_window": events.rate_ev_s * window_ms * 1e-3,
                 "cpu_median_ms": np.median(cpu) * 1e3, "cpu_p95_ms": np.percentile(cpu, 95) * 1e3,
                 "cpu_median_found_ms": np.median(cpu[detected]) * 1e3 if detected.any() else float("nan"),
                 "wall_median_ms": np.median(wall) * 1e3, "real_time_factor": step_ms / (np.mean(cpu) * 1e3),
-                "found": detected.mean(), "updates": cpu.size,
+                "found": detected.mean(), "updates": cpu.size, "pass_medians_ms": [float(np.median(c) * 1e3) for _, c, _ in passes],
             }
             rows.append(row)
-            print(f"  {rate:.1f} Mev/s, {window_ms:.0f} ms window: median CPU {row['cpu_median_ms']:.2f} ms, p95 {row['cpu_p95_ms']:.2f} ms", flush=True)
+            print(f"  {rate:.1f} Mev/s, {window_ms:.0f} ms window: median CPU {row['cpu_median_ms']:.2f} ms, p95 {row['cpu_p95_ms']:.2f} ms"
+                  f" (per pass: {', '.join(f'{m:.2f}' for m in row['pass_medians_ms'])})", flush=True)
     print(f"\n{camera.width}x{camera.height}, a step every {step_ms:g} ms, CPU time per step (push_events + update) on one thread")
     print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p95 ms | CPU median, ball found ms | wall median ms | real-time factor | ball found | updates |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")

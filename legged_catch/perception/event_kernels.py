@@ -168,15 +168,15 @@ def normalise_window(
 
 
 
-@numba.njit("i8[::1](i2[::1], i2[::1], i8, i8, i8, i8, i8)", cache=True, nogil=True)
-def select_in_box(x: np.ndarray, y: np.ndarray, x0: int, y0: int, x1: int, y1: int, stride: int) -> np.ndarray:
-    """Indices of every ``stride``-th event (0, stride, ...) with x0 <= x < x1 and y0 <= y < y1: one branch-free
-    pass (each index is written and kept only if inside; numpy's four comparisons and a nonzero make five
-    passes and three temporaries)."""
-    selected = np.empty(x.size // max(stride, 1) + 2, np.int64)
+@numba.njit("i8(i2[::1], i2[::1], i8[::1], i8, i8, i8, i8, i8, i8, i2[::1], i2[::1], i8[::1], i8)", cache=True, nogil=True)
+def gather_in_box(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, x0: int, y0: int, x1: int, y1: int, since_us: int, stride: int,
+                  out_x: np.ndarray, out_y: np.ndarray, out_t: np.ndarray, count: int) -> int:
+    """Append every ``stride``-th event (0, stride, ...) with x0 <= x < x1, y0 <= y < y1 and t > since_us to
+    ``out_*`` from index ``count`` (room for ``x.size // stride + 1`` more); the new count. One branch-free pass:
+    each event is written and kept only if it passes (numpy's comparisons, a nonzero and three gathers made
+    about ten passes and their temporaries)."""
     width, height = np.uint32(max(x1 - x0, 0)), np.uint32(max(y1 - y0, 0))
-    n = 0
     for i in range(0, x.size, max(stride, 1)):
-        selected[n] = i
-        n += (np.uint32(np.int32(x[i]) - x0) < width) & (np.uint32(np.int32(y[i]) - y0) < height)
-    return selected[:n]
+        out_x[count], out_y[count], out_t[count] = x[i], y[i], t_us[i]
+        count += (np.uint32(np.int32(x[i]) - x0) < width) & (np.uint32(np.int32(y[i]) - y0) < height) & (t_us[i] > since_us)
+    return count

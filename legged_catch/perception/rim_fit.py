@@ -87,16 +87,27 @@ class RimFitConfig:
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _rim_distance(x: float, y: float, tau: float, q: np.ndarray, jacobian: np.ndarray) -> float:
+    """The signed distance of the event at (x, y), ``tau`` from the circle ``q``, its gradient in ``jacobian``."""
+    dx, dy = x - q[0] - q[2] * tau, y - q[1] - q[3] * tau
+    d = max(math.sqrt(dx * dx + dy * dy), 1e-9)
+    ux, uy = dx / d, dy / d
+    jacobian[0], jacobian[1], jacobian[2], jacobian[3], jacobian[4], jacobian[5] = -ux, -uy, -ux * tau, -uy * tau, -1.0, -tau
+    return d - q[4] - q[5] * tau
+
+
 @numba.njit("Tuple((f8[::1], f8, f8))(f8[:, ::1], f8[::1], f8[::1], f8, f8[::1], i8)", cache=True, nogil=True, error_model="numpy")
 def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, gate_area: float, sigmas: np.ndarray,
                       gauss_newton_steps: int) -> tuple[np.ndarray, float, float]:
     """(cx, cy, vx, vy, r, rdot) of the circle ``|p - c - v tau| = r + rdot tau`` fitted to the events at
     ``points`` (N, 2) px and times ``tau`` (N,) (ms, <= 0), starting from ``initial``, the share of the
     events on its rim and the fit's own standard deviation of ``r`` (px; the weighted least squares'
-    covariance at the last expectation's weights, scaled by their residual variance). Expectation-maximisation of the rim / inside / background mixture, one expectation
-    per entry of ``sigmas`` (the rim's std, px); ``gate_area`` (px^2) is the background's support. A rim
-    model wider than the rim lets the texture just inside it pull the circle in: on an exact rim (events at
-    the pixel centres the circle crosses) a final std of 0.35 px reads the radius 2-2.5 % small."""
+    covariance at the last expectation's weights, scaled by their residual variance).
+    Expectation-maximisation of the rim / inside / background mixture, one expectation per entry of ``sigmas``
+    (the rim's std, px); ``gate_area`` (px^2) is the background's support. A rim model wider than the rim lets
+    the texture just inside it pull the circle in: on an exact rim (events at the pixel centres the circle
+    crosses) a final std of 0.35 px reads the radius 2-2.5 % small."""
     n = tau.size
     q = initial.copy()
     w_rim, w_inside, w_background = 0.4, 0.5, 0.1
@@ -121,11 +132,7 @@ def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, 
             normal[:] = 0.0
             gradient[:] = 0.0
             for i in range(n):
-                dx, dy = points[i, 0] - q[0] - q[2] * tau[i], points[i, 1] - q[1] - q[3] * tau[i]
-                d = max(math.sqrt(dx * dx + dy * dy), 1e-9)
-                e = d - q[4] - q[5] * tau[i]
-                ux, uy = dx / d, dy / d
-                jacobian[0], jacobian[1], jacobian[2], jacobian[3], jacobian[4], jacobian[5] = -ux, -uy, -ux * tau[i], -uy * tau[i], -1.0, -tau[i]
+                e = _rim_distance(points[i, 0], points[i, 1], tau[i], q, jacobian)
                 for a in range(6):
                     weighted = weight[i] * jacobian[a]
                     gradient[a] += weighted * e
@@ -144,11 +151,7 @@ def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, 
     normal[:] = 0.0
     squares = weights = 0.0
     for i in range(n):  # the covariance at the fitted circle
-        dx, dy = points[i, 0] - q[0] - q[2] * tau[i], points[i, 1] - q[1] - q[3] * tau[i]
-        d = max(math.sqrt(dx * dx + dy * dy), 1e-9)
-        e = d - q[4] - q[5] * tau[i]
-        ux, uy = dx / d, dy / d
-        jacobian[0], jacobian[1], jacobian[2], jacobian[3], jacobian[4], jacobian[5] = -ux, -uy, -ux * tau[i], -uy * tau[i], -1.0, -tau[i]
+        e = _rim_distance(points[i, 0], points[i, 1], tau[i], q, jacobian)
         for a in range(6):
             for b in range(6):
                 normal[a, b] += weight[i] * jacobian[a] * jacobian[b]

@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 
 from legged_catch.perception.camera import CameraModel
-from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed, select_in_box
+from legged_catch.perception.event_kernels import gather_in_box, normalise_window, project_and_add, remove_placed
 from legged_catch.perception.events import EventInputError, EventPacket
 from legged_catch.perception.noise import NoiseFilterConfig, neighbour_support
 
@@ -219,17 +219,18 @@ class TimestampImager:
         """The window's events after ``since_us`` (sensor x, y and t_us; as of the last :meth:`image`) in the
         sensor box x0 <= x < x1, y0 <= y < y1, oldest first; of each added batch only every ``stride``-th
         event is looked at (a sample spread evenly over time, for a caller that wants a few hundred)."""
-        parts = []
+        newer = []  # the batches with events after since_us, newest first
         for batch in reversed(self._batches):
             if batch.t_us[-1] <= since_us:
                 break
-            keep = select_in_box(batch.x, batch.y, x0, y0, x1, y1, stride)
-            parts.append((batch.x[keep], batch.y[keep], batch.t_us[keep]))
-        if not parts:
-            return np.empty(0, np.int16), np.empty(0, np.int16), np.empty(0, np.int64)
-        x, y, t = (np.concatenate(column[::-1]) for column in zip(*parts))
-        newer = t > since_us
-        return x[newer], y[newer], t[newer]
+            newer.append(batch)
+        stride = max(int(stride), 1)
+        room = sum(batch.t_us.size // stride + 1 for batch in newer)
+        x, y, t = np.empty(room, np.int16), np.empty(room, np.int16), np.empty(room, np.int64)
+        n = 0
+        for batch in reversed(newer):
+            n = gather_in_box(batch.x, batch.y, batch.t_us, x0, y0, x1, y1, since_us, stride, x, y, t, n)
+        return x[:n], y[:n], t[:n]
 
     def _occupied_box(self) -> tuple[int, int, int, int]:
         """(x0, y0, x1, y1), end exclusive, that holds every event of the window (may be loose)."""

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from legged_catch.perception.event_kernels import normalise_window, project_and_add, remove_placed, select_in_box
+from legged_catch.perception.event_kernels import gather_in_box, normalise_window, project_and_add, remove_placed
 from legged_catch.perception.events import EventInputError, EventPacket, make_event_packet
 from legged_catch.perception.timestamp_image import TimestampImager, constant_rate
 
@@ -103,15 +103,23 @@ def test_imager_box_holds_every_event_and_occupancy_stays_exact():
 
 
 @pytest.mark.parametrize("box", [(30, 40, 90, 100), (-5, -5, 10, 12), (300, 200, 400, 300), (50, 50, 50, 80), (60, 60, 40, 40)])
-def test_select_in_box_matches_numpy(box):
+def test_gather_in_box_matches_numpy(box):
     rng = np.random.default_rng(4)
     x, y = rng.integers(0, 320, 5000).astype(np.int16), rng.integers(0, 240, 5000).astype(np.int16)
+    t = np.sort(rng.integers(0, 10_000, 5000)).astype(np.int64)
     x0, y0, x1, y1 = box
-    inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
-    np.testing.assert_array_equal(select_in_box(x, y, *box, 1), np.flatnonzero(inside))
+    chosen = (x >= x0) & (x < x1) & (y >= y0) & (y < y1) & (t > 4000)
     every_third = np.zeros(x.size, bool)
     every_third[::3] = True
-    np.testing.assert_array_equal(select_in_box(x, y, *box, 3), np.flatnonzero(inside & every_third))
+    for stride, expected in ((1, chosen), (3, chosen & every_third)):
+        out_x, out_y, out_t = np.full(2000, -1, np.int16), np.full(2000, -1, np.int16), np.full(2000, -1, np.int64)
+        out_t[:7] = 99  # what is there already stays
+        n = gather_in_box(x, y, t, *box, 4000, stride, out_x, out_y, out_t, 7)
+        assert n == 7 + expected.sum()
+        np.testing.assert_array_equal(out_t[:7], 99)
+        np.testing.assert_array_equal(out_x[7:n], x[expected])
+        np.testing.assert_array_equal(out_y[7:n], y[expected])
+        np.testing.assert_array_equal(out_t[7:n], t[expected])
 
 
 def test_imager_hands_out_the_window_events_of_a_box_after_a_time():
