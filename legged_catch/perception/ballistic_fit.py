@@ -160,17 +160,12 @@ def fit_ballistic(
     if not _observations(tau, points, rotations, positions, np.asarray(gravity, dtype=float).reshape(3), image_xy, log_range, gravity_term, to_camera):
         return None
     weights = np.array([focal_px / config.bearing_sigma_px, 1.0 / config.depth_bias_sigma])
+    own = np.full(n, np.nan) if range_sigma is None else np.ascontiguousarray(range_sigma, dtype=float)
+    if own.shape != (n,):
+        raise ValueError(f"range_sigma must be (N,) = ({n},), got {own.shape}")
     range_weights = np.empty((n, 2))
-    range_weights[:, 0], range_weights[:, 1] = 1.0 / config.depth_noise_sigma, 1.0 / config.depth_far_sigma
-    if range_sigma is not None:
-        own = np.asarray(range_sigma, dtype=float)
-        if own.shape != (n,):
-            raise ValueError(f"range_sigma must be (N,) = ({n},), got {own.shape}")
-        if (own <= 0).any():
-            raise ValueError("range_sigma must be positive (or NaN: the config's)")
-        given = ~np.isnan(own)
-        range_weights[given, 0] = 1.0 / own[given]
-        range_weights[given, 1] = 1.0 / (own[given] * (config.depth_far_sigma / config.depth_noise_sigma))
+    if not _range_weights(own, config.depth_noise_sigma, config.depth_far_sigma, range_weights):
+        raise ValueError("range_sigma must be positive (or NaN: the config's)")
     params, inverse_hessian = np.empty(7), np.empty((7, 7))
     if not _minimise(
         start, tau, image_xy, log_range, gravity_term, to_camera,
@@ -179,6 +174,23 @@ def fit_ballistic(
         return None
     # Residuals are in units of their sigmas, so (J^T J)^-1 is the covariance (robust weights in J).
     return BallisticFit(params[:3], params[3:6], inverse_hessian[:6, :6])
+
+
+@numba.njit("b1(f8[::1], f8, f8, f8[:, ::1])", cache=True, nogil=True)
+def _range_weights(own: np.ndarray, near_sigma: float, far_sigma: float, out: np.ndarray) -> bool:
+    """Each range's weights (``out`` (N, 2): read closer / farther than the fit) from its own noise ``own``
+    (N,; NaN: the config's ``near_sigma`` and ``far_sigma``); False if one is not positive. Compiled: in numpy
+    the mask and its gathers were a dozen small calls per refit."""
+    ratio = far_sigma / near_sigma
+    for i in range(own.size):
+        sigma = own[i]
+        if np.isnan(sigma):
+            out[i, 0], out[i, 1] = 1.0 / near_sigma, 1.0 / far_sigma
+        elif sigma > 0.0:
+            out[i, 0], out[i, 1] = 1.0 / sigma, 1.0 / (sigma * ratio)
+        else:
+            return False
+    return True
 
 
 # Compiled (or loaded from numba's cache) at import: in numpy the camera-frame observations were
