@@ -172,11 +172,20 @@ def normalise_window(
 def gather_in_box(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, x0: int, y0: int, x1: int, y1: int, since_us: int, stride: int,
                   out_x: np.ndarray, out_y: np.ndarray, out_t: np.ndarray, count: int) -> int:
     """Append every ``stride``-th event (0, stride, ...) with x0 <= x < x1, y0 <= y < y1 and t > since_us to
-    ``out_*`` from index ``count`` (room for ``x.size // stride + 1`` more); the new count. One branch-free pass:
-    each event is written and kept only if it passes (numpy's comparisons, a nonzero and three gathers made
-    about ten passes and their temporaries)."""
+    ``out_*`` from index ``count`` (room for ``x.size // stride + 1`` more); the new count. The pixels are
+    scanned branch-free (each index is written and kept only if inside), then the few kept are copied with
+    their times: at 24 Mev/s (about 10^5 events a batch, out of the caches) a branch per event, or reading
+    every time, cost more, and numpy's comparisons, nonzero, gathers and concatenation were a dozen calls."""
+    step = max(stride, 1)
+    inside = np.empty(x.size // step + 1, np.int64)
     width, height = np.uint32(max(x1 - x0, 0)), np.uint32(max(y1 - y0, 0))
-    for i in range(0, x.size, max(stride, 1)):
-        out_x[count], out_y[count], out_t[count] = x[i], y[i], t_us[i]
-        count += (np.uint32(np.int32(x[i]) - x0) < width) & (np.uint32(np.int32(y[i]) - y0) < height) & (t_us[i] > since_us)
+    n = 0
+    for i in range(0, x.size, step):
+        inside[n] = i
+        n += (np.uint32(np.int32(x[i]) - x0) < width) & (np.uint32(np.int32(y[i]) - y0) < height)
+    for k in range(n):
+        i = inside[k]
+        if t_us[i] > since_us:
+            out_x[count], out_y[count], out_t[count] = x[i], y[i], t_us[i]
+            count += 1
     return count
