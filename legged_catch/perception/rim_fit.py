@@ -153,12 +153,17 @@ def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, 
     for i in range(n):  # the covariance at the fitted circle
         e = _rim_distance(points[i, 0], points[i, 1], tau[i], q, jacobian)
         for a in range(6):
-            for b in range(6):
-                normal[a, b] += weight[i] * jacobian[a] * jacobian[b]
+            weighted = weight[i] * jacobian[a]
+            for b in range(a, 6):  # the upper triangle; mirrored below
+                normal[a, b] += weighted * jacobian[b]
         squares += weight[i] * e * e
         weights += weight[i]
     for a in range(6):
-        normal[a, a] += 1e-9 * (np.trace(normal) + 1.0)
+        for b in range(a):
+            normal[a, b] = normal[b, a]
+    damping = 1e-9 * (np.trace(normal) + 1.0)
+    for a in range(6):
+        normal[a, a] += damping
     unit = np.zeros(6)
     unit[4] = 1.0
     radius_variance = np.linalg.solve(normal, unit)[4] * squares / max(weights - 6.0, 1.0)
