@@ -9,7 +9,8 @@ numpy loads. CPU time (``time.thread_time``) is reported next to wall time becau
 machine the wall time also counts the time the process waits for a core. The real-time
 factor is the step length over the mean CPU time per step (>= 1: the frontend keeps up).
 
-Each rate's stream is timed ``--repeat`` times, a fresh frontend each pass, and the table pools them.
+Each rate's stream is timed ``--repeat`` times after ``--warmup`` untimed passes, a fresh frontend each pass, and
+the table pools the timed ones.
 
 Example: PYTHONPATH=$PWD taskset -c 1 python scripts/benchmark_frontend.py --rates 0.5 2 5 24
 """
@@ -43,6 +44,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--rim-fit", choices=("on", "off"), default="on" if RimFitConfig.enabled else "off", help="refine each detection by its rim's events (perception/rim_fit.py)")
     parser.add_argument("--repeat", type=int, default=3, help="passes over each stream, each with a fresh frontend; the statistics pool their updates "
                         "(one pass of the 0.25 s stream times 43 updates, and its median moves by tenths of a ms between runs)")
+    parser.add_argument("--warmup", type=int, default=1, help="untimed passes over each stream first (the pass right after the stream's "
+                        "simulation ran up to half again slower: cold caches, first touches of the frontend's buffers)")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
     parser.add_argument("--scale", type=float, default=1.0, help="camera resolution relative to 640x480 (small for a quick check)")
     return parser.parse_args(argv)
@@ -125,8 +128,8 @@ def benchmark_camera(scale: float) -> CameraModel:
 def main(argv: list[str] | None = None) -> list[dict]:
     """Run the benchmark, print its table and return its rows."""
     args = parse_args(argv)
-    if args.repeat < 1:
-        raise SystemExit(f"--repeat must be at least 1, got {args.repeat}")
+    if args.repeat < 1 or args.warmup < 0:
+        raise SystemExit(f"--repeat must be at least 1 and --warmup at least 0, got {args.repeat}, {args.warmup}")
     cv2.setNumThreads(args.threads)
     camera = benchmark_camera(args.scale)
     rows, probes = [], {}
@@ -136,7 +139,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         print(f"stream: {events.t_us.size} events, {events.rate_ev_s / 1e6:.2f} Mev/s", flush=True)
         for window_ms in args.windows_ms:
             passes = [time_updates(events, int(window_ms * 1e3), int(step_ms * 1e3), camera, args.gravity_fit == "on", args.rim_fit == "on")
-                      for _ in range(args.repeat)]
+                      for _ in range(args.warmup + args.repeat)][args.warmup:]
             wall, cpu, detected = (np.concatenate(column) for column in zip(*passes))
             row = {
                 "rate_mev_s": events.rate_ev_s / 1e6, "window_ms": window_ms, "events_per_window": events.rate_ev_s * window_ms * 1e-3,

@@ -9,11 +9,11 @@ from tests.scripts.conftest import load_script
 
 def test_benchmark_table_on_a_tiny_stream(capsys):
     benchmark = load_script("benchmark_frontend")
-    rows = benchmark.main(["--rates", "0.1", "--scale", "0.25", "--duration-s", "0.06", "--repeat", "2"])
+    rows = benchmark.main(["--rates", "0.1", "--scale", "0.25", "--duration-s", "0.06", "--repeat", "2", "--warmup", "1"])
     out = capsys.readouterr().out
     assert "| rate Mev/s | window ms |" in out and "real-time factor" in out
     (row,) = rows
-    assert row["window_ms"] == 35.0 and row["updates"] == 12  # full 35 ms windows of a 60 ms stream, 5 ms steps, two passes
+    assert row["window_ms"] == 35.0 and row["updates"] == 12  # full 35 ms windows of a 60 ms stream, 5 ms steps, two timed passes (the warm-up one not counted)
     assert len(row["pass_medians_ms"]) == 2
     for key in ("cpu_median_ms", "cpu_p95_ms", "real_time_factor"):
         assert np.isfinite(row[key]) and row[key] > 0
