@@ -49,8 +49,9 @@ class BallisticFitConfig:
     ``depth_far_sigma`` for those that read farther, since a fragment of the ball reads too small, hence
     too far. A detection may bring its own noise (``fit_ballistic``'s ``range_sigma``: the rim fit's covariance,
     rim_fit.py), which replaces ``depth_noise_sigma`` and scales ``depth_far_sigma`` alike. The defaults are for
-    ranges refined by the rim's events without it (MAD about 1 %, a rare fragment left); for the mask's extent alone (``RimFitConfig(enabled=False)``: MAD about 3-4 %, a tail
-    of fragments) ``MASK_RANGE_NOISE`` (docs/experiments/perception.md: "Bearings and gravity", and session 20).
+    ranges refined by the rim's events without it (MAD about 1 %, a rare fragment left); for the mask's extent
+    alone (``RimFitConfig(enabled=False)``: MAD about 3-4 %, a tail of fragments) ``MASK_RANGE_NOISE``
+    (docs/experiments/perception.md: "Bearings and gravity", and session 20).
     The solver stops when the Gauss-Newton step left is under ``step_tolerance`` of the fit's own
     standard deviation along it (the Newton decrement), or after ``max_evaluations`` of the cost.
     """
@@ -142,8 +143,9 @@ def fit_ballistic(
     ``tau`` (N,) seconds from the trajectory's t0; ``points_world`` (N, 3) the size-based
     detections, seen by cameras with rotations ``rotations_wc`` (N, 3, 3) and centres
     ``camera_positions`` (N, 3); their bearings are the observations and their ranges the
-    prior. ``range_sigma`` (N,): each range's own relative noise, for those that read closer than the fit (those
-    that read farther: times ``depth_far_sigma / depth_noise_sigma``); NaN or None: the config's. None when there are fewer than 3 distinct times (bearings of two detections do not
+    prior. ``range_sigma`` (N,): each range's own relative noise, for those that read closer than the fit
+    (those that read farther: times ``depth_far_sigma / depth_noise_sigma``); NaN or None: the config's.
+    None when there are fewer than 3 distinct times (bearings of two detections do not
     fix a parabola), a detection lies behind its camera or the start puts the ball behind one,
     or the normal equations are singular (reaching ``max_evaluations`` keeps the improved fit).
     """

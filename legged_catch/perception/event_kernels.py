@@ -167,7 +167,6 @@ def normalise_window(
     return total
 
 
-
 @numba.njit("i8(i2[::1], i2[::1], i8[::1], i8, i8, i8, i8, i8, i8, i2[::1], i2[::1], i8[::1], i8)", cache=True, nogil=True)
 def gather_in_box(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, x0: int, y0: int, x1: int, y1: int, since_us: int, stride: int,
                   out_x: np.ndarray, out_y: np.ndarray, out_t: np.ndarray, count: int) -> int:

@@ -97,6 +97,33 @@ def _rim_distance(x: float, y: float, tau: float, q: np.ndarray, jacobian: np.nd
     return d - q[4] - q[5] * tau
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _normal_equations(points: np.ndarray, tau: np.ndarray, q: np.ndarray, weight: np.ndarray, jacobian: np.ndarray, normal: np.ndarray,
+                      gradient: np.ndarray) -> tuple[float, float]:
+    """The weighted least squares of the events' rim distances from the circle ``q``: its normal matrix (damped by
+    1e-9 of its trace) into ``normal``, its gradient into ``gradient``; returns the weighted sum of squared distances
+    and the sum of the weights."""
+    normal[:] = 0.0
+    gradient[:] = 0.0
+    squares = weights = 0.0
+    for i in range(tau.size):
+        e = _rim_distance(points[i, 0], points[i, 1], tau[i], q, jacobian)
+        for a in range(6):
+            weighted = weight[i] * jacobian[a]
+            gradient[a] += weighted * e
+            for b in range(a, 6):  # the upper triangle; mirrored below
+                normal[a, b] += weighted * jacobian[b]
+        squares += weight[i] * e * e
+        weights += weight[i]
+    for a in range(6):
+        for b in range(a):
+            normal[a, b] = normal[b, a]
+    damping = 1e-9 * (np.trace(normal) + 1.0)
+    for a in range(6):
+        normal[a, a] += damping
+    return squares, weights
+
+
 @numba.njit("Tuple((f8[::1], f8, f8))(f8[:, ::1], f8[::1], f8[::1], f8, f8[::1], i8)", cache=True, nogil=True, error_model="numpy")
 def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, gate_area: float, sigmas: np.ndarray,
                       gauss_newton_steps: int) -> tuple[np.ndarray, float, float]:
@@ -129,41 +156,12 @@ def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, 
             background_sum += p_background / total
         w_rim, w_inside, w_background = rim_sum / n, inside_sum / n, background_sum / n
         for _ in range(gauss_newton_steps):  # maximisation: weighted least squares of the rim distances
-            normal[:] = 0.0
-            gradient[:] = 0.0
-            for i in range(n):
-                e = _rim_distance(points[i, 0], points[i, 1], tau[i], q, jacobian)
-                for a in range(6):
-                    weighted = weight[i] * jacobian[a]
-                    gradient[a] += weighted * e
-                    for b in range(a, 6):  # the upper triangle; mirrored below
-                        normal[a, b] += weighted * jacobian[b]
-            for a in range(6):
-                for b in range(a):
-                    normal[a, b] = normal[b, a]
-            damping = 1e-9 * (np.trace(normal) + 1.0)
-            for a in range(6):
-                normal[a, a] += damping
+            _normal_equations(points, tau, q, weight, jacobian, normal, gradient)
             step = np.linalg.solve(normal, -gradient)
             q += step
             if np.abs(step).max() < 1e-3:
                 break
-    normal[:] = 0.0
-    squares = weights = 0.0
-    for i in range(n):  # the covariance at the fitted circle
-        e = _rim_distance(points[i, 0], points[i, 1], tau[i], q, jacobian)
-        for a in range(6):
-            weighted = weight[i] * jacobian[a]
-            for b in range(a, 6):  # the upper triangle; mirrored below
-                normal[a, b] += weighted * jacobian[b]
-        squares += weight[i] * e * e
-        weights += weight[i]
-    for a in range(6):
-        for b in range(a):
-            normal[a, b] = normal[b, a]
-    damping = 1e-9 * (np.trace(normal) + 1.0)
-    for a in range(6):
-        normal[a, a] += damping
+    squares, weights = _normal_equations(points, tau, q, weight, jacobian, normal, gradient)  # the covariance at the fitted circle
     unit = np.zeros(6)
     unit[4] = 1.0
     radius_variance = np.linalg.solve(normal, unit)[4] * squares / max(weights - 6.0, 1.0)
