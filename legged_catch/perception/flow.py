@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import cv2
 import numba
 import numpy as np
 
@@ -75,103 +74,136 @@ def _moment_box(mask: np.ndarray, roi_std: float) -> tuple[int, int, int, int, i
     return 1, int(x0), int(y0), x1, y1
 
 
-def _box(image: np.ndarray, size: int) -> np.ndarray:
-    return cv2.boxFilter(image, cv2.CV_32F, (size, size), borderType=cv2.BORDER_REPLICATE)
-
-
 def lucas_kanade(previous: np.ndarray, current: np.ndarray, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
     """Per-pixel flow (u, v) in pixels per frame from ``previous`` to ``current`` (same-size float images)."""
     if previous.shape != current.shape:
         raise ValueError(f"flow images differ in shape: {previous.shape} vs {current.shape}")
     height, width = current.shape
-    return _lucas_kanade_on(previous.astype(np.float32, copy=False), current.astype(np.float32, copy=False), (0, 0, width, height), config)
+    return _lucas_kanade_on(np.ascontiguousarray(previous, np.float32), np.ascontiguousarray(current, np.float32), (0, 0, width, height), config)
 
 
 def _lucas_kanade_on(previous: np.ndarray, current: np.ndarray, box: tuple[int, int, int, int], config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
-    """The flow of the whole float32 images on ``box`` (x0, y0, x1, y1, end exclusive).
+    """The flow of the whole float32 images on ``box`` (x0, y0, x1, y1, end exclusive): one compiled call
+    (:func:`_flow_on_box`)."""
+    x0, y0, x1, y1 = (int(value) for value in box)
+    u, v = np.empty((y1 - y0, x1 - x0), np.float32), np.empty((y1 - y0, x1 - x0), np.float32)
+    _flow_on_box(previous, current, x0, y0, x1, y1, config.prefilter_px // 2, config.window_px // 2, config.postfilter_px // 2,
+                 config.min_determinant, u, v)
+    return u, v
 
-    Each stage runs on the part of the images that the stages after it read: the box grown by
-    their reach, within the images (their edges are replicated as for the whole images). Sobel
-    and the per-pixel steps read only a pixel's neighbours, and a box filter sums float32 values
-    in double precision, exactly here, so a filtered pixel does not depend on where the
-    filtered crop starts (checked: the whole images' flow, bit for bit). On the ball's boxes
-    this filters 1.6x fewer pixels than one crop for all stages."""
+
+# The flow as one compiled pass per stage on the part of the images each later stage reads. It was OpenCV's
+# box filters and Sobel with numpy between them: some 25 calls, 0.17 ms per ball box on this machine (hot), of
+# which the pixels' work was a small part. The arithmetic is OpenCV's: float32 images, box sums in float64
+# (sliding, rows then columns), Sobel's 3-tap derivative and [1 2 1] / 8 smoothing; the box filters'
+# and Sobel's borders replicate and reflect (101) at the image's edges as OpenCV's did.
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _clamped(i: int, n: int) -> int:
+    return min(max(i, 0), n - 1)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _reflected(i: int, n: int) -> int:
+    """OpenCV's BORDER_REFLECT_101 index (gfedcb|abcdefgh|gfedcba)."""
+    if n == 1:
+        return 0
+    return -i if i < 0 else (2 * n - 2 - i if i >= n else i)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _box_mean(src: np.ndarray, src_x0: int, src_y0: int, radius: int, out: np.ndarray, out_x0: int, out_y0: int) -> None:
+    """``out`` (channels, h, w) at image pixel (out_x0, out_y0) = the mean of ``src`` (channels, hs, ws) at image
+    pixel (src_x0, src_y0) over the (2 radius + 1)^2 box, ``src``'s edges replicated: the column sums slide down
+    the rows (vectorised along a row), then each row's box sum slides along it (float64)."""
+    channels, height, width = src.shape
+    _, out_height, out_width = out.shape
+    size = 2 * radius + 1
+    scale = 1.0 / (size * size)
+    first = max(0, out_x0 - src_x0 - radius)  # the columns the row sums read
+    stop = min(width, out_x0 - src_x0 + out_width + radius)
+    column_sums = np.zeros((channels, stop - first))
+    extended = np.empty(out_width + 2 * radius)  # one row's column sums, its ends replicated
+    x = out_x0 - src_x0 - radius
+    for j in range(out_height):
+        centre = out_y0 + j - src_y0
+        for ch in range(channels):
+            sums = column_sums[ch]
+            if j == 0:
+                for d in range(-radius, radius + 1):
+                    row = src[ch, _clamped(centre + d, height), first:stop]
+                    for c in range(stop - first):
+                        sums[c] += row[c]
+            else:
+                entering = src[ch, _clamped(centre + radius, height), first:stop]
+                leaving = src[ch, _clamped(centre - radius - 1, height), first:stop]
+                for c in range(stop - first):
+                    sums[c] += np.float64(entering[c]) - np.float64(leaving[c])
+            for k in range(extended.size):
+                extended[k] = sums[min(max(x + k, 0), width - 1) - first]
+            total = 0.0
+            for k in range(size):
+                total += extended[k]
+            target = out[ch, j]
+            target[0] = np.float32(total * scale)
+            for i in range(1, out_width):
+                total += extended[i + size - 1] - extended[i - 1]
+                target[i] = np.float32(total * scale)
+
+
+@numba.njit("void(f4[:, ::1], f4[:, ::1], i8, i8, i8, i8, i8, i8, i8, f8, f4[:, ::1], f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
+def _flow_on_box(previous: np.ndarray, current: np.ndarray, x0: int, y0: int, x1: int, y1: int, prefilter_radius: int, window_radius: int,
+                 post_radius: int, min_determinant: float, u: np.ndarray, v: np.ndarray) -> None:
+    """The Lucas-Kanade flow (u, v: (y1 - y0, x1 - x0)) on the box of the images: both images box-smoothed, their
+    mean's Sobel gradients and their difference, the structure tensor's and the temporal terms' window sums,
+    the 2x2 solve per pixel (Cramer's rule; zero flow where the determinant is too small) and the result
+    box-smoothed. Each stage runs on the box grown by the reach of the stages after it, within the images."""
     height, width = current.shape
-    x0, y0, x1, y1 = box
 
-    def grown(reach: int, within: tuple[int, int] = (0, 0)) -> tuple[slice, slice]:
-        """The box grown by ``reach`` within the images, relative to the corner ``within``."""
-        top, left = within
-        return (slice(max(0, y0 - reach) - top, min(height, y1 + reach) - top), slice(max(0, x0 - reach) - left, min(width, x1 + reach) - left))
+    def grown(reach):
+        return max(0, x0 - reach), max(0, y0 - reach), min(width, x1 + reach), min(height, y1 + reach)
 
-    def corner(area: tuple[slice, slice], within: tuple[int, int] = (0, 0)) -> tuple[int, int]:
-        return area[0].start + within[0], area[1].start + within[1]
-
-    # Reach of each stage after the one it follows: u, v on the box + post, the products on that
-    # + window, the mean image on that + Sobel's 1, the inputs on that + prefilter.
-    reach_post = config.postfilter_px // 2
-    reach_products = reach_post + config.window_px // 2
-    reach_mean = reach_products + 1
-    reach_input = reach_mean + config.prefilter_px // 2
-    inputs = grown(reach_input)
-    i0, i1 = _box(previous[inputs], config.prefilter_px), _box(current[inputs], config.prefilter_px)
-    at_inputs = corner(inputs)
-    mean_area = grown(reach_mean, at_inputs)
-    i0, i1 = np.ascontiguousarray(i0[mean_area]), np.ascontiguousarray(i1[mean_area])
-    mean_image, it = np.empty_like(i0), np.empty_like(i0)
-    _mean_and_difference(i0, i1, mean_image, it)
-    ix = cv2.Sobel(mean_image, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
-    iy = cv2.Sobel(mean_image, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
-    at_mean = corner(mean_area, at_inputs)
-    product_area = grown(reach_products, at_mean)
-    ix, iy, it = (np.ascontiguousarray(image[product_area]) for image in (ix, iy, it))
-    products = np.empty((5,) + ix.shape, dtype=np.float32)
-    _gradient_products(ix, iy, it, products)
-    sums = np.empty_like(products)
-    for k in range(5):  # sxx, syy, sxy, sxt, syt
-        cv2.boxFilter(products[k], cv2.CV_32F, (config.window_px, config.window_px), dst=sums[k], borderType=cv2.BORDER_REPLICATE)
-    at_products = corner(product_area, at_mean)
-    solve_area = grown(reach_post, at_products)
-    sums = np.ascontiguousarray(sums[(slice(None),) + solve_area])
-    u, v = np.empty(sums.shape[1:], np.float32), np.empty(sums.shape[1:], np.float32)
-    _solve_structure_tensor(sums, config.min_determinant, u, v)
-    out = grown(0, corner(solve_area, at_products))
-    return _box(u, config.postfilter_px)[out], _box(v, config.postfilter_px)[out]
-
-
-# The per-pixel arithmetic between OpenCV's filters, compiled (about 25 numpy passes with
-# temporaries before); float32 and in numpy's order, without fast-math, so the flow is the same.
-@numba.njit("void(f4[:, ::1], f4[:, ::1], f4[:, ::1], f4[:, ::1])", cache=True, nogil=True)
-def _mean_and_difference(i0: np.ndarray, i1: np.ndarray, mean: np.ndarray, difference: np.ndarray) -> None:
+    sx0, sy0, sx1, sy1 = grown(post_radius)  # solved
+    px0, py0, px1, py1 = grown(post_radius + window_radius)  # products
+    mx0, my0, mx1, my1 = grown(post_radius + window_radius + 1)  # smoothed images
+    smoothed = np.empty((2, my1 - my0, mx1 - mx0), np.float32)
+    _box_mean(previous.reshape((1, height, width)), 0, 0, prefilter_radius, smoothed[0:1], mx0, my0)
+    _box_mean(current.reshape((1, height, width)), 0, 0, prefilter_radius, smoothed[1:2], mx0, my0)
+    # The mean image around the products' box, its rows and columns beyond the image's edges reflected (Sobel's border).
+    rows, columns = py1 - py0, px1 - px0
+    mean = np.empty((rows + 2, columns + 2), np.float32)
     half = np.float32(0.5)
-    for r in range(i0.shape[0]):
-        for c in range(i0.shape[1]):
-            mean[r, c] = half * (i0[r, c] + i1[r, c])
-            difference[r, c] = i1[r, c] - i0[r, c]
-
-
-@numba.njit("void(f4[:, ::1], f4[:, ::1], f4[:, ::1], f4[:, :, ::1])", cache=True, nogil=True)
-def _gradient_products(ix: np.ndarray, iy: np.ndarray, it: np.ndarray, out: np.ndarray) -> None:
-    """The structure tensor's and the temporal terms' products: xx, yy, xy, xt, yt."""
-    for r in range(ix.shape[0]):
-        for c in range(ix.shape[1]):
-            x, y, t = ix[r, c], iy[r, c], it[r, c]
-            out[0, r, c], out[1, r, c], out[2, r, c], out[3, r, c], out[4, r, c] = x * x, y * y, x * y, x * t, y * t
-
-
-@numba.njit("void(f4[:, :, ::1], f8, f4[:, ::1], f4[:, ::1])", cache=True, nogil=True)
-def _solve_structure_tensor(sums: np.ndarray, min_determinant: float, u: np.ndarray, v: np.ndarray) -> None:
-    """The 2x2 solve per pixel (Cramer's rule); zero flow where the determinant is too small."""
+    for i in range(rows + 2):
+        r = _reflected(py0 - 1 + i, height) - my0
+        for j in range(columns + 2):
+            c = _reflected(px0 - 1 + j, width) - mx0
+            mean[i, j] = half * (smoothed[0, r, c] + smoothed[1, r, c])
+    eighth, quarter = np.float32(0.125), np.float32(0.25)
+    products = np.empty((5, rows, columns), np.float32)  # xx, yy, xy, xt, yt
+    for i in range(rows):
+        up, mid, down = mean[i], mean[i + 1], mean[i + 2]
+        before, after = smoothed[0, py0 + i - my0, px0 - mx0 : px1 - mx0], smoothed[1, py0 + i - my0, px0 - mx0 : px1 - mx0]
+        xx, yy, xy, xt, yt = products[0, i], products[1, i], products[2, i], products[3, i], products[4, i]
+        for j in range(columns):
+            ix = eighth * (up[j + 2] - up[j]) + quarter * (mid[j + 2] - mid[j]) + eighth * (down[j + 2] - down[j])
+            iy = (eighth * down[j] + quarter * down[j + 1] + eighth * down[j + 2]) - (eighth * up[j] + quarter * up[j + 1] + eighth * up[j + 2])
+            it = after[j] - before[j]
+            xx[j], yy[j], xy[j], xt[j], yt[j] = ix * ix, iy * iy, ix * iy, ix * it, iy * it
+    sums = np.empty((5, sy1 - sy0, sx1 - sx0), np.float32)
+    _box_mean(products, px0, py0, window_radius, sums, sx0, sy0)
+    flow = np.empty((2, sy1 - sy0, sx1 - sx0), np.float32)
     smallest, zero = np.float32(min_determinant), np.float32(0.0)
-    for r in range(u.shape[0]):
-        for c in range(u.shape[1]):
+    for r in range(sy1 - sy0):
+        for c in range(sx1 - sx0):
             sxx, syy, sxy, sxt, syt = sums[0, r, c], sums[1, r, c], sums[2, r, c], sums[3, r, c], sums[4, r, c]
             det = sxx * syy - sxy * sxy
-            if det > smallest:
-                u[r, c] = (sxy * syt - syy * sxt) / det
-                v[r, c] = (sxy * sxt - sxx * syt) / det
-            else:
-                u[r, c] = v[r, c] = zero
+            valid = det > smallest
+            safe = det if valid else np.float32(1.0)
+            flow[0, r, c] = (sxy * syt - syy * sxt) / safe if valid else zero
+            flow[1, r, c] = (sxy * sxt - sxx * syt) / safe if valid else zero
+    result = np.empty((2, y1 - y0, x1 - x0), np.float32)
+    _box_mean(flow, sx0, sy0, post_radius, result, x0, y0)
+    u[:, :] = result[0]
+    v[:, :] = result[1]
 
 
 def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreground, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -180,8 +212,8 @@ def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreg
     like the foreground's mask (only its pixels are read downstream).
 
     Where the moving pixels are a few blobs spread over a large box (sparse scenes), the flow is
-    taken on each blob's rectangle instead of the whole box: the same values at those pixels
-    for a fraction of the area."""
+    taken on each blob's rectangle instead of the whole box: the same values at those pixels (to
+    float rounding: the box sums slide from another start) for a fraction of the area."""
     flow_u = np.zeros(foreground.mask.shape, dtype=np.float32)
     flow_v = np.zeros(foreground.mask.shape, dtype=np.float32)
     box = foreground_box(foreground.mask, config.roi_std) if foreground.mask.size else None
@@ -195,7 +227,7 @@ def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreg
     if sum((x1 - x0 + margin) * (y1 - y0 + margin) for x0, y0, x1, y1 in rects) >= (bx1 - bx0 + margin) * (by1 - by0 + margin):
         rects = [box]
     left, top = foreground.origin
-    previous, current = previous.astype(np.float32, copy=False), current.astype(np.float32, copy=False)
+    previous, current = np.ascontiguousarray(previous, np.float32), np.ascontiguousarray(current, np.float32)
     for x0, y0, x1, y1 in rects:
         u, v = _lucas_kanade_on(previous, current, (x0 + left, y0 + top, x1 + left, y1 + top), config)
         flow_u[y0:y1, x0:x1], flow_v[y0:y1, x0:x1] = u, v

@@ -40,13 +40,16 @@ def _numpy_lucas_kanade(previous, current, config):
     return box(u, config.postfilter_px), box(v, config.postfilter_px)
 
 
-def test_lucas_kanade_is_the_numpy_formulation_bit_for_bit():
+def test_lucas_kanade_is_the_numpy_formulation_to_float32_rounding():
+    """The compiled flow against OpenCV's box filters and Sobel with numpy between them (its sums
+    slide in another order: a few ulps apart)."""
     rng = np.random.default_rng(5)
     previous = (_blob((70, 90), (40.0, 30.0)) + 0.1 * rng.random((70, 90))).astype(np.float32)
     current = (_blob((70, 90), (41.2, 30.5)) + 0.1 * rng.random((70, 90))).astype(np.float32)
     previous[:, :40] = current[:, :40] = 0.3  # no texture there: the determinant gate is exercised too
     for got, want in zip(lucas_kanade(previous, current, FlowConfig()), _numpy_lucas_kanade(previous, current, FlowConfig())):
-        np.testing.assert_array_equal(got, want)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+        assert np.count_nonzero(want) > 1000 and np.array_equal(got == 0, want == 0)
 
 
 def test_flow_on_a_box_is_the_whole_images_flow_bit_for_bit():
