@@ -83,6 +83,16 @@ class ImuBuffer:
         _mean_rate(self._t, self._gyro, t_start_us, t_end_us, mean)
         return mean
 
+    def turn_to(self, t_us: np.ndarray, t_end_us: int) -> np.ndarray:
+        """(N, 3) rotation vectors that turn the camera at each of ``t_us`` (int) into the camera at ``t_end_us``
+        (to first order): ``angle_at(t_us) - angle_at([t_end_us])`` in one compiled pass."""
+        t = np.ascontiguousarray(t_us, dtype=np.int64).ravel()
+        if self._t.size == 0:
+            return np.zeros((t.size, 3))
+        turn = np.empty((t.size, 3))
+        _turns_to(t, int(t_end_us), self._t_float, self._angle, self._gyro, turn)
+        return turn
+
     def angle_at(self, t_us: np.ndarray) -> np.ndarray:
         """(N, 3) cumulative rotation vectors at ``t_us``: interpolated between samples, extended
         with the first / last rate outside them; zero without IMU. Differences of two are the
@@ -118,31 +128,47 @@ def _mean_rate(t: np.ndarray, gyro: np.ndarray, t_start_us: int, t_end_us: int, 
     out[:] = gyro[nearest]
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _angle_into(x: float, samples: np.ndarray, angles: np.ndarray, gyro: np.ndarray, out: np.ndarray) -> None:
+    """The cumulative rotation (``out`` (3,)) at the finite time ``x`` (:func:`_angles_at`)."""
+    last = samples.size - 1
+    j = np.searchsorted(samples, x, side="right") - 1
+    for k in range(3):
+        if j < 0:
+            out[k] = angles[0, k] + (x - samples[0]) * 1e-6 * gyro[0, k]
+        elif j >= last or samples[j] == x:
+            out[k] = angles[j, k]
+            if x > samples[last]:
+                out[k] += (x - samples[last]) * 1e-6 * gyro[last, k]
+        else:
+            slope = (angles[j + 1, k] - angles[j, k]) / (samples[j + 1] - samples[j])
+            value = slope * (x - samples[j]) + angles[j, k]
+            if np.isnan(value):
+                value = slope * (x - samples[j + 1]) + angles[j + 1, k]
+                if np.isnan(value) and angles[j, k] == angles[j + 1, k]:
+                    value = angles[j, k]
+            out[k] = value
+
+
 @numba.njit("void(f8[::1], f8[::1], f8[:, ::1], f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
 def _angles_at(t: np.ndarray, samples: np.ndarray, angles: np.ndarray, gyro: np.ndarray, out: np.ndarray) -> None:
     """:meth:`ImuBuffer.angle_at` (``out`` (N, 3)) for finite times ``t``, bit for bit as it was
     in numpy (three np.interp calls and masks: about 10 us per query): inside the samples numpy's
     interpolation (the last sample at or before t; its slope, formula and NaN fallback), outside
     them the end angle plus the end rate times the time beyond it."""
-    last = samples.size - 1
     for i in range(t.size):
-        x = t[i]
-        j = np.searchsorted(samples, x, side="right") - 1
+        _angle_into(t[i], samples, angles, gyro, out[i])
+
+
+@numba.njit("void(i8[::1], i8, f8[::1], f8[:, ::1], f8[:, ::1], f8[:, ::1])", cache=True, nogil=True)
+def _turns_to(t: np.ndarray, t_end: int, samples: np.ndarray, angles: np.ndarray, gyro: np.ndarray, out: np.ndarray) -> None:
+    """:meth:`ImuBuffer.turn_to` (``out`` (N, 3)): the angle at each time less the angle at ``t_end``."""
+    end = np.empty(3)
+    _angle_into(np.float64(t_end), samples, angles, gyro, end)
+    for i in range(t.size):
+        _angle_into(np.float64(t[i]), samples, angles, gyro, out[i])
         for k in range(3):
-            if j < 0:
-                out[i, k] = angles[0, k] + (x - samples[0]) * 1e-6 * gyro[0, k]
-            elif j >= last or samples[j] == x:
-                out[i, k] = angles[j, k]
-                if x > samples[last]:
-                    out[i, k] += (x - samples[last]) * 1e-6 * gyro[last, k]
-            else:
-                slope = (angles[j + 1, k] - angles[j, k]) / (samples[j + 1] - samples[j])
-                value = slope * (x - samples[j]) + angles[j, k]
-                if np.isnan(value):
-                    value = slope * (x - samples[j + 1]) + angles[j + 1, k]
-                    if np.isnan(value) and angles[j, k] == angles[j + 1, k]:
-                        value = angles[j, k]
-                out[i, k] = value
+            out[i, k] -= end[k]
 
 
 def interpolate_transform(T_a: np.ndarray, T_b: np.ndarray, alpha: float) -> np.ndarray:

@@ -195,6 +195,11 @@ class Frontend:
         """The camera's cumulative rotation (N, 3) at ``t_us``, from the gyro; zero without compensation."""
         return self._imu.angle_at(t_us) if self.config.motion_compensation else np.zeros((len(t_us), 3))
 
+    def _camera_turn(self, t_us: np.ndarray, t_end_us: int) -> np.ndarray:
+        """The rotation vectors (N, 3) that turn the camera at ``t_us`` into the camera at ``t_end_us``, from the
+        gyro; zero without compensation."""
+        return self._imu.turn_to(t_us, t_end_us) if self.config.motion_compensation else np.zeros((len(t_us), 3))
+
     def _in_flight(self, t_us: int) -> bool:
         """Whether a throw is under way at ``t_us``: the ball still seen, or its published path not yet at the
         catching plane (a ball hidden mid-flight comes back as part of its throw)."""
@@ -234,11 +239,11 @@ class Frontend:
         """``point`` (the mask's ball, camera frame) refined by the circle of its rim's events (rim_fit.py),
         started from the throw's detections of the window where it has them, and its range's relative noise."""
         x, y, t = self._rim.thinned(*self._imager.events_in(*self._rim.sensor_gate(point), t_end - self._rim.config.span_us, self._rim.stride))
-        angles = self._camera_angle(np.append(t, t_end))
-        track = self._throw.arrays()
-        recent = (track.t_us > t_end - self.config.window_us) & (not self._throw.ended)
-        track_camera = (track.points[recent] - T_world_camera[:3, 3]) @ T_world_camera[:3, :3]
-        return self._rim.refine(point, x, y, t, angles[:-1] - angles[-1], t_end, track.t_us[recent], track_camera)
+        turn = self._camera_turn(t, t_end)
+        track = self._throw.arrays()  # in time order: the window's detections are its last ones
+        first = track.t_us.size if self._throw.ended else int(np.searchsorted(track.t_us, t_end - self.config.window_us, side="right"))
+        track_camera = (track.points[first:] - T_world_camera[:3, 3]) @ T_world_camera[:3, :3]
+        return self._rim.refine(point, x, y, t, turn, t_end, track.t_us[first:], track_camera)
 
     def _segmentation(self, t_us: int) -> SegmentationConfig:
         """The mask's settings for the update at ``t_us``: the acquisition's until the throw is

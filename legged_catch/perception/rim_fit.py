@@ -168,6 +168,21 @@ def fit_moving_circle(points: np.ndarray, tau: np.ndarray, initial: np.ndarray, 
     return q, w_rim, math.sqrt(max(radius_variance, 0.0))
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _evenly_spread(i: int, n: int, m: int) -> int:
+    """The i-th of m indices evenly spread over n (m <= n): ``np.linspace(0, n - 1, m).astype(int)[i]``."""
+    return n - 1 if i == m - 1 else int(i * ((n - 1) / (m - 1)))
+
+
+@numba.njit("void(i2[::1], i2[::1], i8[::1], i2[::1], i2[::1], i8[::1])", cache=True, nogil=True)
+def _spread_evenly(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, out_x: np.ndarray, out_y: np.ndarray, out_t: np.ndarray) -> None:
+    """``out_*`` (m of them) = the events at the m indices evenly spread over ``x``, ``y``, ``t_us``."""
+    n, m = t_us.size, out_t.size
+    for i in range(m):
+        k = _evenly_spread(i, n, m)
+        out_x[i], out_y[i], out_t[i] = x[k], y[k], t_us[k]
+
+
 @numba.njit("Tuple((f8[:, ::1], f8[::1]))(i2[::1], i2[::1], i8[::1], i8, f4[:, ::1], i8, f8[:, ::1], f8[:, ::1], f8, f8)",
             cache=True, nogil=True, error_model="numpy")
 def events_in_view(x: np.ndarray, y: np.ndarray, t_us: np.ndarray, t_end_us: int, bearings: np.ndarray, sensor_width: int,
@@ -212,10 +227,9 @@ def refine_kernel(point: np.ndarray, x: np.ndarray, y: np.ndarray, t_us: np.ndar
     n = tau.size
     if n < min_events:
         return result, 0.0, False
-    if n > max_events:  # evenly spread over them (np.linspace's indices)
-        step = (n - 1) / (max_events - 1)
+    if n > max_events:  # evenly spread over them
         for i in range(max_events):
-            k = n - 1 if i == max_events - 1 else int(i * step)
+            k = _evenly_spread(i, n, max_events)
             points[i, 0], points[i, 1], tau[i] = points[k, 0], points[k, 1], tau[k]
         points, tau = points[:max_events].copy(), tau[:max_events].copy()
     initial = np.zeros(6)
@@ -277,8 +291,9 @@ class RimFitter:
         self.stride = max(1, self.stride * t_us.size // limit)
         if t_us.size <= limit:
             return x, y, t_us
-        keep = np.linspace(0, t_us.size - 1, limit).astype(np.intp)
-        return x[keep], y[keep], t_us[keep]
+        kept = np.empty(limit, np.int16), np.empty(limit, np.int16), np.empty(limit, np.int64)
+        _spread_evenly(np.ascontiguousarray(x, np.int16), np.ascontiguousarray(y, np.int16), np.ascontiguousarray(t_us, np.int64), *kept)
+        return kept
 
     def _radius_px(self, range_m: float) -> float:
         return self.camera.focal_length * math.tan(math.asin(min(self.radius_m / range_m, 0.99)))

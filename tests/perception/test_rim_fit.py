@@ -148,6 +148,11 @@ def test_thinning_keeps_twice_max_events_spread_over_time_and_sets_the_next_stri
     x = y = np.zeros(5000, np.int16)
     _, _, kept = fitter.thinned(x, y, t)
     assert kept.size == 200 and kept[0] == 0 and kept[-1] == 4999
+    rng = np.random.default_rng(2)
+    xs, ys, ts = rng.integers(0, 640, 5003).astype(np.int16), rng.integers(0, 480, 5003).astype(np.int16), np.sort(rng.integers(0, 10**6, 5003))
+    keep = np.linspace(0, 5002, 200).astype(np.intp)  # the indices evenly spread, as numpy spreads them
+    for got, want in zip(RimFitter(CAMERA, DIAMETER, RimFitConfig(max_events=100)).thinned(xs, ys, ts), (xs[keep], ys[keep], ts[keep])):
+        np.testing.assert_array_equal(got, want)
     assert fitter.stride == 25  # the next gather looks at every 25th event: about 200 again
     fitter.thinned(x[:40], y[:40], t[:40])  # 40 found at that stride: about 1000 in the box
     assert fitter.stride == 5
