@@ -55,13 +55,17 @@ def _moment_box(mask: np.ndarray, roi_std: float) -> tuple[int, int, int, int, i
     height, width = mask.shape
     m00 = m10 = m01 = m20 = m02 = 0
     for r in range(height):
+        n = s1 = s2 = 0  # the row's set pixels, and their columns' sum and sum of squares (branch-free: vectorises)
         for c in range(width):
-            if mask[r, c]:
-                m00 += 1
-                m10 += c
-                m01 += r
-                m20 += c * c
-                m02 += r * r
+            set_ = np.int64(mask[r, c] != 0)
+            n += set_
+            s1 += set_ * c
+            s2 += set_ * c * c
+        m00 += n
+        m10 += s1
+        m20 += s2
+        m01 += n * r
+        m02 += n * r * r
     if m00 == 0:
         return 0, 0, 0, 0, 0
     count = float(m00)
@@ -206,6 +210,27 @@ def _flow_on_box(previous: np.ndarray, current: np.ndarray, x0: int, y0: int, x1
     v[:, :] = result[1]
 
 
+@numba.njit("i8[:, ::1](i4[:, ::1], i8, i8, i8, i8, i8, i8)", cache=True, nogil=True)
+def _flow_rects(stats: np.ndarray, n_blobs: int, x0: int, y0: int, x1: int, y1: int, margin: int) -> np.ndarray:
+    """The rectangles (k, 4: x0, y0, x1, y1) to take the flow on: the parts of the blobs' rectangles (``stats`` of
+    :func:`label_blobs`) in the box, or the box itself if those, each grown by ``margin``, cover as much
+    (compiled: a sparse mask has hundreds of blobs, and a loop over them in Python cost tens of microseconds)."""
+    rects = np.empty((max(n_blobs - 1, 0), 4), np.int64)
+    k = area = 0
+    for label in range(1, n_blobs):
+        left, top = max(x0, stats[label, 0]), max(y0, stats[label, 1])
+        right, bottom = min(x1, stats[label, 0] + stats[label, 2]), min(y1, stats[label, 1] + stats[label, 3])
+        if right > left and bottom > top:
+            rects[k, 0], rects[k, 1], rects[k, 2], rects[k, 3] = left, top, right, bottom
+            area += (right - left + margin) * (bottom - top + margin)
+            k += 1
+    if area >= (x1 - x0 + margin) * (y1 - y0 + margin):
+        whole = np.empty((1, 4), np.int64)
+        whole[0, 0], whole[0, 1], whole[0, 2], whole[0, 3] = x0, y0, x1, y1
+        return whole
+    return rects[:k].copy()
+
+
 def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreground, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
     """Flow (u, v) at the moving pixels inside the mean +- k std box of them (zero elsewhere in
     the box and outside it), from the whole images ``previous`` and ``current``; arrays shaped
@@ -219,13 +244,8 @@ def foreground_flow(previous: np.ndarray, current: np.ndarray, foreground: Foreg
     box = foreground_box(foreground.mask, config.roi_std) if foreground.mask.size else None
     if box is None:
         return flow_u, flow_v
-    bx0, by0, bx1, by1 = box
     n_blobs, _, stats = foreground.blobs
-    rects = [(max(bx0, x), max(by0, y), min(bx1, x + w), min(by1, y + h)) for x, y, w, h in stats[1:n_blobs, :4]]  # in the mask
-    rects = [(x0, y0, x1, y1) for x0, y0, x1, y1 in rects if x1 > x0 and y1 > y0]  # the blobs' parts in the box
-    margin = 2 * config.margin_px
-    if sum((x1 - x0 + margin) * (y1 - y0 + margin) for x0, y0, x1, y1 in rects) >= (bx1 - bx0 + margin) * (by1 - by0 + margin):
-        rects = [box]
+    rects = _flow_rects(stats, n_blobs, *box, 2 * config.margin_px)
     left, top = foreground.origin
     previous, current = np.ascontiguousarray(previous, np.float32), np.ascontiguousarray(current, np.float32)
     for x0, y0, x1, y1 in rects:
