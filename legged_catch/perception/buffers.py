@@ -60,20 +60,11 @@ class ImuBuffer:
     def append(self, packet: ImuPacket) -> None:
         if packet.t_us.size == 0:
             return
-        # Continue the integral from the last kept sample (none: start at zero).
-        previous = self._angle[-1] if self._t.size else np.zeros(3)
-        t = np.concatenate([self._t[-1:], packet.t_us])
-        gyro = np.concatenate([self._gyro[-1:], packet.gyro])
-        steps = 0.5 * (gyro[1:] + gyro[:-1]) * (np.diff(t) * 1e-6)[:, None]
-        angle = np.vstack([previous, previous + np.cumsum(steps, axis=0)])[1 if self._t.size else 0 :]
-        self._t = np.concatenate([self._t, packet.t_us.astype(np.int64, copy=False)])  # int64 whatever the packet's integers
-        self._gyro = np.concatenate([self._gyro, packet.gyro])
-        self._angle = np.concatenate([self._angle, angle])
+        self._t, self._gyro, self._angle, self._t_float = _appended(
+            self._t, self._gyro, self._angle, np.ascontiguousarray(packet.t_us, np.int64),  # int64 whatever the packet's integers
+            np.ascontiguousarray(packet.gyro, np.float64), self._history_us,
+        )
         self.last_t_us = int(self._t[-1])
-        keep = self._t > self.last_t_us - self._history_us
-        keep[-1] = True
-        self._t, self._gyro, self._angle = self._t[keep], self._gyro[keep], self._angle[keep]
-        self._t_float = self._t.astype(np.float64)
 
     def mean_gyro(self, t_start_us: int, t_end_us: int) -> np.ndarray:
         """Mean rate of the samples in the window; the nearest sample if none; zero without IMU."""
@@ -103,6 +94,34 @@ class ImuBuffer:
         angle = np.empty((t.size, 3))
         _angles_at(np.ascontiguousarray(t.ravel()), self._t_float, self._angle, self._gyro, angle)
         return angle
+
+
+# Compiled (or loaded from numba's cache) at import: in numpy an append was some 15 calls (57 us per pushed sample
+# here, every update of the onboard runner).
+@numba.njit("Tuple((i8[::1], f8[:, ::1], f8[:, ::1], f8[::1]))(i8[::1], f8[:, ::1], f8[:, ::1], i8[::1], f8[:, ::1], i8)", cache=True, nogil=True)
+def _appended(t: np.ndarray, gyro: np.ndarray, angle: np.ndarray, new_t: np.ndarray, new_gyro: np.ndarray,
+              history_us: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:meth:`ImuBuffer.append`: the samples ``t``, ``gyro`` and their ``angle`` (the trapezoids' integral, continued
+    from the last kept sample; none: from zero) with the new ones appended, then only those after the newest time
+    less ``history_us`` (and the newest), and the kept times as float64. Each angle is the last kept one plus the
+    running sum of the new trapezoids, as numpy's ``previous + cumsum(steps)`` adds them."""
+    old, n = t.size, new_t.size
+    all_t, all_gyro, all_angle = np.empty(old + n, np.int64), np.empty((old + n, 3)), np.empty((old + n, 3))
+    all_t[:old], all_gyro[:old], all_angle[:old] = t, gyro, angle
+    all_t[old:], all_gyro[old:] = new_t, new_gyro
+    running = np.zeros(3)
+    first = max(old - 1, 0)  # the trapezoids start at the last kept sample, or at the first new one
+    for k in range(3):
+        all_angle[first, k] = angle[old - 1, k] if old else 0.0
+    previous = all_angle[first].copy()
+    for i in range(first + 1, old + n):
+        dt = (all_t[i] - all_t[i - 1]) * 1e-6
+        for k in range(3):
+            running[k] += 0.5 * (all_gyro[i, k] + all_gyro[i - 1, k]) * dt
+            all_angle[i, k] = previous[k] + running[k]
+    start = min(np.searchsorted(all_t, all_t[-1] - history_us, side="right"), old + n - 1)
+    kept_t = all_t[start:].copy()
+    return kept_t, all_gyro[start:].copy(), all_angle[start:].copy(), kept_t.astype(np.float64)
 
 
 # Compiled (or loaded from numba's cache) at import: searchsorted of a tuple, the slice's sum and the
