@@ -110,9 +110,9 @@ def _appended(t: np.ndarray, gyro: np.ndarray, angle: np.ndarray, new_t: np.ndar
     all_t[:old], all_gyro[:old], all_angle[:old] = t, gyro, angle
     all_t[old:], all_gyro[old:] = new_t, new_gyro
     running = np.zeros(3)
-    first = max(old - 1, 0)  # the trapezoids start at the last kept sample, or at the first new one
-    for k in range(3):
-        all_angle[first, k] = angle[old - 1, k] if old else 0.0
+    first = max(old - 1, 0)  # the trapezoids start at the last kept sample, or at the first new one (from zero)
+    if not old:
+        all_angle[0] = 0.0
     previous = all_angle[first].copy()
     for i in range(first + 1, old + n):
         dt = (all_t[i] - all_t[i - 1]) * 1e-6

@@ -90,10 +90,10 @@ def _lucas_kanade_on(previous: np.ndarray, current: np.ndarray, box: tuple[int, 
     """The flow of the whole float32 images on ``box`` (x0, y0, x1, y1, end exclusive): one compiled call
     (:func:`_flow_on_box`)."""
     x0, y0, x1, y1 = (int(value) for value in box)
-    u, v = np.empty((y1 - y0, x1 - x0), np.float32), np.empty((y1 - y0, x1 - x0), np.float32)
+    flow = np.empty((2, y1 - y0, x1 - x0), np.float32)
     _flow_on_box(previous, current, x0, y0, x1, y1, config.prefilter_px // 2, config.window_px // 2, config.postfilter_px // 2,
-                 config.min_determinant, u, v)
-    return u, v
+                 config.min_determinant, flow)
+    return flow[0], flow[1]
 
 
 # The flow as one compiled pass per stage on the part of the images each later stage reads. It was OpenCV's
@@ -143,7 +143,7 @@ def _box_mean(src: np.ndarray, src_x0: int, src_y0: int, radius: int, out: np.nd
                 for c in range(stop - first):
                     sums[c] += np.float64(entering[c]) - np.float64(leaving[c])
             for k in range(extended.size):
-                extended[k] = sums[min(max(x + k, 0), width - 1) - first]
+                extended[k] = sums[_clamped(x + k, width) - first]
             total = 0.0
             for k in range(size):
                 total += extended[k]
@@ -154,10 +154,10 @@ def _box_mean(src: np.ndarray, src_x0: int, src_y0: int, radius: int, out: np.nd
                 target[i] = np.float32(total * scale)
 
 
-@numba.njit("void(f4[:, ::1], f4[:, ::1], i8, i8, i8, i8, i8, i8, i8, f8, f4[:, ::1], f4[:, ::1])", cache=True, nogil=True, error_model="numpy")
+@numba.njit("void(f4[:, ::1], f4[:, ::1], i8, i8, i8, i8, i8, i8, i8, f8, f4[:, :, ::1])", cache=True, nogil=True, error_model="numpy")
 def _flow_on_box(previous: np.ndarray, current: np.ndarray, x0: int, y0: int, x1: int, y1: int, prefilter_radius: int, window_radius: int,
-                 post_radius: int, min_determinant: float, u: np.ndarray, v: np.ndarray) -> None:
-    """The Lucas-Kanade flow (u, v: (y1 - y0, x1 - x0)) on the box of the images: both images box-smoothed, their
+                 post_radius: int, min_determinant: float, out: np.ndarray) -> None:
+    """The Lucas-Kanade flow (``out``: u and v, (2, y1 - y0, x1 - x0)) on the box of the images: both images box-smoothed, their
     mean's Sobel gradients and their difference, the structure tensor's and the temporal terms' window sums,
     the 2x2 solve per pixel (Cramer's rule; zero flow where the determinant is too small) and the result
     box-smoothed. Each stage runs on the box grown by the reach of the stages after it, within the images."""
@@ -204,10 +204,7 @@ def _flow_on_box(previous: np.ndarray, current: np.ndarray, x0: int, y0: int, x1
             safe = det if valid else np.float32(1.0)
             flow[0, r, c] = (sxy * syt - syy * sxt) / safe if valid else zero
             flow[1, r, c] = (sxy * sxt - sxx * syt) / safe if valid else zero
-    result = np.empty((2, y1 - y0, x1 - x0), np.float32)
-    _box_mean(flow, sx0, sy0, post_radius, result, x0, y0)
-    u[:, :] = result[0]
-    v[:, :] = result[1]
+    _box_mean(flow, sx0, sy0, post_radius, out, x0, y0)
 
 
 @numba.njit("i8[:, ::1](i4[:, ::1], i8, i8, i8, i8, i8, i8)", cache=True, nogil=True)
