@@ -299,6 +299,15 @@ def _row_pass(src, taps, c0, c1, dst):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _any_above(values, threshold):
+    """1 if a value exceeds ``threshold``, else 0 (no early exit: the loop vectorises)."""
+    hit = np.uint8(0)
+    for i in range(values.size):
+        hit |= np.uint8(values[i] > threshold)
+    return hit
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _column_pass(ring, taps, r, last, c0, c1, out):
     """out = the column filter at row r, columns c0:c1 (rows 0..last, replicated at the edges),
     from the ``ring`` that holds row k at k % _RING_ROWS."""
@@ -336,11 +345,11 @@ def smooth_and_box(image: np.ndarray, x0: int, y0: int, x1: int, y1: int, taps: 
             if n_flags[r & m]:  # the flags of the row that left the ring
                 row_flags[:] = 0
                 n_flags[r & m] = 0
-            if in_row:  # a few pixels of the row pass: find their blocks
-                for i in range(width):
-                    if row[i] > threshold and not row_flags[i // block]:
-                        row_flags[i // block] = 1
-                        n_flags[r & m] += 1
+            if in_row:  # a few pixels of the row pass: find their blocks (a test per block vectorises; a search per pixel did not)
+                for b in range(n_blocks):
+                    hit = _any_above(row[b * block : min(width, (b + 1) * block)], threshold)
+                    row_flags[b] = hit
+                    n_flags[r & m] += hit
                 for b in range(n_blocks):
                     near[b] += row_flags[b]
                 n_near += n_flags[r & m]
