@@ -159,14 +159,15 @@ def test_compiled_smoothing_is_opencvs_gaussian_and_finds_the_box_of_the_passing
     for density in (0.0, 1e-4, 0.01, 0.5):
         image = np.where(rng.random((100, 150)) < density, 0.95, rng.random((100, 150)) * 0.5).astype(np.float32)
         expected = cv2.sepFilter2D(image[y0:y1, x0:x1], cv2.CV_32F, taps, taps, borderType=cv2.BORDER_REPLICATE)
-        passing = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        box = smooth_and_box(image, x0, y0, x1, y1, taps, np.float32(0.8), 32, passing)
         smoothed = np.empty((y1 - y0, x1 - x0), np.float32)
         smooth_box(image, x0, y0, x1, y1, taps, 0, 0, x1 - x0, y1 - y0, smoothed)
         np.testing.assert_allclose(smoothed, expected, atol=1e-6)
-        np.testing.assert_array_equal(passing, smoothed > np.float32(0.8))
-        x, y, w, h = cv2.boundingRect(passing)
-        assert box == (x, y, x + w, y + h) if w else box[2] <= box[0]
+        for threshold in (np.float32(0.8), np.float32(0.3)):  # a few rows with passing pixels, and most rows
+            passing = np.zeros((y1 - y0, x1 - x0), np.uint8)
+            box = smooth_and_box(image, x0, y0, x1, y1, taps, threshold, 32, passing)
+            np.testing.assert_array_equal(passing, smoothed > threshold)
+            x, y, w, h = cv2.boundingRect(passing)
+            assert box == (x, y, x + w, y + h) if w else box[2] <= box[0]
     for left, top, right, bottom in ((3, y1 - y0 - 7, 12, y1 - y0), (0, 0, 5, 4), (x1 - x0 - 2, 40, x1 - x0, 41)):
         part = np.empty((bottom - top, right - left), np.float32)  # a part of the box: the same values (edges replicated)
         smooth_box(image, x0, y0, x1, y1, taps, left, top, right, bottom, part)
