@@ -339,20 +339,19 @@ def smooth_and_box(image: np.ndarray, x0: int, y0: int, x1: int, y1: int, taps: 
         if r < height:
             row, row_flags = ring[r & m], flags[r & m]
             _row_pass(image[y0 + r, x0:x1], taps, 0, width, row)
-            in_row = 0
-            for i in range(width):  # a count, which vectorises, before any search
-                in_row += row[i] > threshold
-            if n_flags[r & m]:  # the flags of the row that left the ring
-                row_flags[:] = 0
-                n_flags[r & m] = 0
-            if in_row:  # a few pixels of the row pass: find their blocks (a test per block vectorises; a search per pixel did not)
+            # The ring row still holds the flags of the row that left the ring (no longer counted in ``near``): overwritten or cleared.
+            if _any_above(row, threshold):  # a few rows: find their blocks (a test per block vectorises; a search per pixel did not)
+                flagged = 0
                 for b in range(n_blocks):
                     hit = _any_above(row[b * block : min(width, (b + 1) * block)], threshold)
                     row_flags[b] = hit
-                    n_flags[r & m] += hit
-                for b in range(n_blocks):
-                    near[b] += row_flags[b]
-                n_near += n_flags[r & m]
+                    near[b] += hit
+                    flagged += hit
+                n_flags[r & m] = flagged
+                n_near += flagged
+            elif n_flags[r & m]:
+                row_flags[:] = 0
+                n_flags[r & m] = 0
         centre = r - 3  # the rows within its reach are filtered now
         if centre - 4 >= 0 and n_flags[(centre - 4) & m]:  # that row left the reach (its ring row is written next)
             for b in range(n_blocks):
