@@ -22,6 +22,7 @@ _F32 = np.float32
 # lookups miss the caches (2.4 MB of bearings, 3 MB of sums and counts), and the misses the
 # out-of-order core finds by itself are too few to hide the memory's latency.
 _PREFETCH_EVENTS = 64
+_INT32_LOW, _INT32_HIGH = -(2**31), 2**31  # exclusive bounds of the offsets the int32 path takes
 
 
 @intrinsic
@@ -73,19 +74,29 @@ def project_and_add(
         _prefetch(bearings, np.intp(y[ahead]) * sensor_width + np.intp(x[ahead]))
         sensor_pixel = np.intp(y[i]) * sensor_width + np.intp(x[i])
         xs[i], ys[i] = bearings[sensor_pixel, 0], bearings[sensor_pixel, 1]
+    one, micro = _F32(1.0), _F32(1e-6)
+    offset_s = np.empty(n, dtype=np.float32)  # from the mid time
+    # The times as float32 seconds from the mid time and the anchor. Through int32 when the offsets fit (always in
+    # the frontend: a batch spans one window and the anchor is re-set every second), as AVX2 converts int32 to float
+    # in vectors but int64 one at a time: the same floats (each offset is an exact integer either way).
+    if n and _INT32_LOW < min(t_us[0] - t_mid_us, t_us[0] - anchor_t_us) and max(t_us[n - 1] - t_mid_us, t_us[n - 1] - anchor_t_us) < _INT32_HIGH:
+        for i in range(n):
+            offset_s[i] = _F32(np.int32(t_us[i] - t_mid_us)) * micro
+            seconds[i] = _F32(np.int32(t_us[i] - anchor_t_us)) * micro
+    else:
+        for i in range(n):
+            offset_s[i] = _F32(t_us[i] - t_mid_us) * micro
+            seconds[i] = _F32(t_us[i] - anchor_t_us) * micro
     h00, h01, h02, h10, h11, h12, h20, h21, h22 = homography.ravel()
     wx, wy, wz = rate[0], rate[1], rate[2]
-    one, micro = _F32(1.0), _F32(1e-6)
     for i in range(n):  # xs, ys: bearing in, rounded canvas column and row out
-        xn, yn = xs[i], ys[i]
-        dt = _F32(t_us[i] - t_mid_us) * micro
+        xn, yn, dt = xs[i], ys[i], offset_s[i]
         gx = (yn * -wz + wy) * dt + xn
         gy = (xn * wz - wx) * dt + yn
         gz = (yn * wx - xn * wy) * dt + one
         z = gx * h20 + gy * h21 + gz * h22
         ys[i] = np.rint((gx * h10 + gy * h11 + gz * h12) / z)
         xs[i] = np.rint((gx * h00 + gy * h01 + gz * h02) / z)
-        seconds[i] = _F32(t_us[i] - anchor_t_us) * micro
     outside = canvas_width * canvas_height
     height, width = _F32(canvas_height), _F32(canvas_width)
     x0, y0, x1, y1 = canvas_width, canvas_height, 0, 0

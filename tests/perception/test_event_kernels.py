@@ -41,8 +41,9 @@ def canvas_homography(shift_px: float) -> np.ndarray:
     return np.array([[c.fx, 0.0, c.cx + shift_px], [0.0, c.fy, c.cy + 20.0], [0.0, 0.0, 1.0]], dtype=np.float32)
 
 
-@pytest.mark.parametrize("shift_px", [20.0, 200.0])  # 200: many events fall off the canvas
-def test_projection_matches_numpy_and_accumulates(shift_px):
+# shift 200: many events fall off the canvas; an anchor 2^32 us back: offsets beyond int32 (the kernel's other path)
+@pytest.mark.parametrize("shift_px, anchor_t_us", [(20.0, -1000), (200.0, -1000), (20.0, -(2**32))])
+def test_projection_matches_numpy_and_accumulates(shift_px, anchor_t_us):
     sensor_pixel, t_us = events(5000)
     rate, h = np.array([0.3, -0.8, 0.5], dtype=np.float32), canvas_homography(shift_px)
     sums_counts = np.zeros((WIDTH * HEIGHT + 1, 2), np.float32)
@@ -50,14 +51,14 @@ def test_projection_matches_numpy_and_accumulates(shift_px):
     pixel, seconds = np.empty(t_us.size, np.intp), np.empty(t_us.size, np.float32)
     x, y = (sensor_pixel % TEST_CAMERA.width).astype(np.int16), (sensor_pixel // TEST_CAMERA.width).astype(np.int16)
     x0, y0, x1, y1, occupied = project_and_add(
-        x, y, t_us, 2500, TEST_CAMERA.normalised_lookup, TEST_CAMERA.width, rate, h, -1000, WIDTH, HEIGHT, sums_counts, pixel, seconds,
+        x, y, t_us, 2500, TEST_CAMERA.normalised_lookup, TEST_CAMERA.width, rate, h, anchor_t_us, WIDTH, HEIGHT, sums_counts, pixel, seconds,
     )
     expected, inside, u, v = numpy_projection(sensor_pixel, t_us, 2500, rate, h)
     assert np.array_equal(pixel, expected)
     assert (x0, y0, x1, y1) == (u[inside].min(), v[inside].min(), u[inside].max() + 1, v[inside].max() + 1)
     assert occupied == np.unique(expected[inside]).size == np.count_nonzero(counts[:-1])
     assert np.array_equal(counts, np.bincount(expected, minlength=counts.size).astype(np.float32))
-    np.testing.assert_allclose(seconds, (t_us + 1000) * 1e-6, rtol=1e-6)
+    assert np.array_equal(seconds, (t_us - anchor_t_us).astype(np.float32) * np.float32(1e-6))
     np.testing.assert_allclose(sums, np.bincount(expected, weights=seconds, minlength=sums.size), rtol=1e-5, atol=1e-7)
     # Removing every event leaves an exactly empty canvas and reports each emptied pixel once.
     assert remove_placed(pixel, seconds, sums_counts) == occupied
