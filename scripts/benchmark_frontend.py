@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Iterator
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -83,9 +84,10 @@ def make_stream(args: argparse.Namespace, camera: CameraModel, rate_ev_s: float,
     return streams[min(streams)]
 
 
-def time_updates(events, window_us: int, step_us: int, camera: CameraModel, gravity_fit: bool, rim_fit: bool = RimFitConfig.enabled):
-    """Per-step wall and CPU time (s) of push_events + update over ``events``, and per step
-    whether that update detected the ball itself (its window gave a new detection).
+def timed_steps(events, window_us: int, step_us: int, camera: CameraModel, gravity_fit: bool, rim_fit: bool = RimFitConfig.enabled
+                ) -> Iterator[tuple[int, float, float, bool]]:
+    """One fresh frontend stepped over ``events``: per step its time (us), the wall and CPU time (s) of
+    push_events + update, and whether that update detected the ball itself (its window gave a new detection).
 
     CPU time (``time.thread_time``) is the one-core cost even when other processes share the
     machine; wall time includes being descheduled. A detection is counted only in the update
@@ -97,7 +99,6 @@ def time_updates(events, window_us: int, step_us: int, camera: CameraModel, grav
     frontend = Frontend(FrontendConfig(camera=camera, window_us=window_us, ballistic=BallisticFitConfig(enabled=gravity_fit, **range_noise),
                                        rim_fit=RimFitConfig(enabled=rim_fit)))
     frontend.push_pose(0, np.eye(4), np.eye(4))
-    wall, cpu, detected = [], [], []
     last_point = None
     bounds = np.searchsorted(t, np.arange(0, t[-1] + step_us, step_us), side="right")
     for k in range(1, bounds.size):
@@ -108,13 +109,15 @@ def time_updates(events, window_us: int, step_us: int, camera: CameraModel, grav
         estimate = frontend.update(t_now)
         elapsed, elapsed_cpu = time.perf_counter() - start, time.thread_time() - start_cpu
         point = estimate.detections[-1] if len(estimate.detections) else None
-        new_detection = point is not None and (last_point is None or not np.array_equal(point, last_point))
+        yield t_now, elapsed, elapsed_cpu, point is not None and (last_point is None or not np.array_equal(point, last_point))
         last_point = point
-        if t_now >= window_us:  # only full windows
-            wall.append(elapsed)
-            cpu.append(elapsed_cpu)
-            detected.append(new_detection)
-    return np.asarray(wall), np.asarray(cpu), np.asarray(detected)
+
+
+def time_updates(events, window_us: int, step_us: int, camera: CameraModel, gravity_fit: bool, rim_fit: bool = RimFitConfig.enabled):
+    """Per-step wall and CPU time (s) and whether the step detected the ball (:func:`timed_steps`), full windows only."""
+    steps = [step[1:] for step in timed_steps(events, window_us, step_us, camera, gravity_fit, rim_fit) if step[0] >= window_us]
+    wall, cpu, detected = zip(*steps) if steps else ((), (), ())
+    return np.asarray(wall), np.asarray(cpu), np.asarray(detected, dtype=bool)
 
 
 def benchmark_camera(scale: float) -> CameraModel:
