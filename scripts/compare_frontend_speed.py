@@ -153,8 +153,10 @@ def compare_on(stream_file: Path, other: Path, args: argparse.Namespace) -> dict
     for block, passes in enumerate(per_block):
         if passes == 0:
             continue
-        workers = {"this": Worker(THIS_CHECKOUT, stream_file, args), "other": Worker(other, stream_file, args)}
+        workers = {}
         try:
+            workers["this"] = Worker(THIS_CHECKOUT, stream_file, args)
+            workers["other"] = Worker(other, stream_file, args)
             for k in range(args.warmup + passes):
                 times = lockstep_pass(workers, window_us, flip=bool((block + k) % 2))
                 if k >= args.warmup:
