@@ -41,7 +41,8 @@ def _load_benchmark():
     return module
 
 
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+def parse_args(argv: list[str] | None, stream: argparse.Namespace) -> argparse.Namespace:
+    """The command line; the stream's settings default to ``stream``'s (benchmark_frontend's defaults)."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--against", type=Path, help="the other checkout of legged_catch (the directory that holds legged_catch/)")
     parser.add_argument("--rates", type=float, nargs="+", default=[2.0, 24.0], help="event rates in Mev/s")
@@ -49,11 +50,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--processes", type=int, default=4, help="fresh pairs of workers the passes are spread over (a process's memory layout "
                         "alone can move its speed by a few %%)")
     parser.add_argument("--warmup", type=int, default=1, help="untimed passes of each tree in each new worker first")
-    parser.add_argument("--duration-s", type=float, default=0.25, help="simulated stream length")
-    parser.add_argument("--step-ms", type=float, default=5.0, help="time between updates")
-    parser.add_argument("--window-ms", type=float, default=35.0, help="event window length (the frontend's default)")
-    parser.add_argument("--gyro", type=float, nargs=3, default=[0.05, 0.12, 0.03], help="camera rate (rad/s, camera frame)")
-    parser.add_argument("--scale", type=float, default=1.0, help="camera resolution relative to 640x480")
+    parser.add_argument("--duration-s", type=float, default=stream.duration_s, help="simulated stream length")
+    parser.add_argument("--step-ms", type=float, default=stream.step_ms, help="time between updates")
+    parser.add_argument("--window-ms", type=float, default=stream.windows_ms[0], help="event window length (default: the frontend's)")
+    parser.add_argument("--gyro", type=float, nargs=3, default=stream.gyro, help="camera rate (rad/s, camera frame)")
+    parser.add_argument("--scale", type=float, default=stream.scale, help="camera resolution relative to 640x480")
     parser.add_argument("--worker", type=Path, help=argparse.SUPPRESS)  # internal: serve passes over this stream file
     return parser.parse_args(argv)
 
@@ -66,13 +67,12 @@ def checkout_root(path: Path) -> Path:
     return root
 
 
-def serve(args: argparse.Namespace) -> None:
+def serve(args: argparse.Namespace, benchmark) -> None:
     """Worker: report which tree was imported; then on ``pass`` start a fresh frontend over the stream and on
     ``step`` run its next update, answering each with a JSON line (the update's time and CPU seconds)."""
     import cv2
     import legged_catch
 
-    benchmark = _load_benchmark()
     cv2.setNumThreads(1)
     with np.load(args.worker) as stream:
         events = argparse.Namespace(x=stream["x"], y=stream["y"], t_us=stream["t_us"], p=stream["p"], gyro_rad_s=tuple(stream["gyro"]))
@@ -175,16 +175,16 @@ def compare_on(stream_file: Path, other: Path, args: argparse.Namespace) -> dict
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Run the comparison, print its table and return its rows."""
-    args = parse_args(argv)
+    benchmark = _load_benchmark()
+    args = parse_args(argv, benchmark.parse_args([]))
     if args.worker is not None:
-        serve(args)
+        serve(args, benchmark)
         return []
     if args.against is None:
         raise SystemExit("--against is required: the other checkout to time this one against")
     if args.passes < 1 or args.processes < 1 or args.warmup < 0:
         raise SystemExit(f"--passes and --processes must be at least 1 and --warmup at least 0, got {args.passes}, {args.processes}, {args.warmup}")
     other = checkout_root(args.against)
-    benchmark = _load_benchmark()
     camera = benchmark.benchmark_camera(args.scale)
     stream_args = argparse.Namespace(duration_s=args.duration_s, gyro=args.gyro)
     rows, probes = [], {}
