@@ -18,9 +18,11 @@ Example: PYTHONPATH=$PWD taskset -c 1 python scripts/benchmark_frontend.py --rat
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -49,6 +51,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         "simulation ran up to half again slower: cold caches, first touches of the frontend's buffers)")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
     parser.add_argument("--scale", type=float, default=1.0, help="camera resolution relative to 640x480 (small for a quick check)")
+    parser.add_argument("--json", type=Path, default=None, help="also write the table's rows here (with the per-pass medians)")
     return parser.parse_args(argv)
 
 
@@ -160,6 +163,9 @@ def main(argv: list[str] | None = None) -> list[dict]:
     for r in rows:
         print(f"| {r['rate_mev_s']:.1f} | {r['window_ms']:.0f} | {r['events_per_window']:.0f} | {r['cpu_median_ms']:.2f} | {r['cpu_p95_ms']:.2f} | {r['cpu_median_found_ms']:.2f} |"
               f" {r['wall_median_ms']:.2f} | {r['real_time_factor']:.2f} | {r['found']:.0%} | {r['updates']} |")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(rows, indent=1))  # numpy's float64 is a float
     return rows
 
 

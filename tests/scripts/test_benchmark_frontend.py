@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
+import pytest
 
 from tests.scripts.conftest import load_script
 
 
-def test_benchmark_table_on_a_tiny_stream(capsys):
+def test_benchmark_table_on_a_tiny_stream(capsys, tmp_path):
     benchmark = load_script("benchmark_frontend")
-    rows = benchmark.main(["--rates", "0.1", "--scale", "0.25", "--duration-s", "0.06", "--repeat", "2", "--warmup", "1"])
+    rows = benchmark.main(["--rates", "0.1", "--scale", "0.25", "--duration-s", "0.06", "--repeat", "2", "--warmup", "1",
+                           "--json", str(tmp_path / "rows.json")])
     out = capsys.readouterr().out
     assert "| rate Mev/s | window ms |" in out and "real-time factor" in out
     (row,) = rows
@@ -18,3 +22,5 @@ def test_benchmark_table_on_a_tiny_stream(capsys):
     for key in ("cpu_median_ms", "cpu_p95_ms", "real_time_factor"):
         assert np.isfinite(row[key]) and row[key] > 0
     assert row["cpu_p95_ms"] >= row["cpu_median_ms"]
+    (written,) = json.loads((tmp_path / "rows.json").read_text())
+    assert written.keys() == row.keys() and all(written[key] == pytest.approx(row[key], nan_ok=True) for key in row)

@@ -1,6 +1,7 @@
 """The committed GPU jobs, dry-run on the CPU with a few worlds: sweep.sh trains every variant and hands each run
 back as one tarball under $OUT (the device returns at most 8 files, two folders down); finish.sh ranks them by
-reach, continues the best, ships it with the reach recorded, and hands back the shipped folder as a tarball."""
+reach, continues the best, ships it with the reach recorded, and hands back the shipped folder as a tarball;
+frontend_speed.sh times the event frontend on pinned cores and summarises the runs."""
 
 from __future__ import annotations
 
@@ -70,3 +71,17 @@ def test_the_jobs_put_the_repository_on_the_path_and_pick_the_highest_checkpoint
                            capture_output=True, text=True, check=True)
     path, last = probe.stdout.split()
     assert path.split(":")[0] == str(ROOT_DIR) and last.endswith("model_127.pt")
+
+
+def test_frontend_speed_dry_run_on_this_machine(tmp_path):
+    """frontend_speed.sh's plumbing on a tiny stream: the table alone, the pinned runs' JSONs and their summary."""
+    env = {**os.environ, "OUT": str(tmp_path), "RUNS": "2", "PARALLEL": "2",
+           "BENCH_ARGS": "--rates 0.5 --scale 0.2 --duration-s 0.05 --repeat 1 --warmup 0"}
+    env.pop("PYTHONPATH", None)
+    job = subprocess.run(["bash", "scripts/gpu/frontend_speed.sh"], cwd=ROOT_DIR, env=env, capture_output=True, text=True, timeout=600)
+    assert job.returncode == 0, job.stdout + job.stderr
+    assert "| rate Mev/s |" in (tmp_path / "table_alone.txt").read_text()
+    assert [len(json.loads((tmp_path / f"run_{k}.json").read_text())) for k in (1, 2)] == [1, 1]
+    summary = (tmp_path / "summary.txt").read_text()
+    assert "| run_1 |" in summary and "| run_2 |" in summary and summary.count(" of 2 runs") == 2
+    assert job.stdout.rstrip().endswith(summary.rstrip().splitlines()[-1])
