@@ -1,26 +1,19 @@
 #!/usr/bin/env bash
 # One call on the GPU machine, for its CPU only: the event frontend's benchmark (scripts/benchmark_frontend.py) on
-# dedicated cores of a machine that nothing else shares, the absolute times the project reports. First the whole
+# cores of its own (the project takes absolute times from that machine; this one has 2 cores). First the whole
 # table alone on one core, then RUNS runs of the 2 and 24 Mev/s rows, PARALLEL at a time, each pinned to a core of
-# its own (one logical CPU per physical core; core 0 is left to the system). Results under $OUT: machine.txt,
-# table_alone.txt, run_<k>.json, summary.txt (printed last: the runs' medians and how many meet the goals).
+# its own (one logical CPU per physical core; core 0 is left to the system). The device hands back at most 8
+# files, so $OUT gets machine.txt, table_alone.txt, summary.txt (printed last: the runs' medians and how many meet
+# the goals) and frontend_speed.tgz (those and each run's JSON and log).
 #
-#   here:        bash scripts/gpu/pack_frontend.sh                  # numba + llvmlite for Python 3.12 -> .gpu/frontend
-#   GPU machine: carry [".gpu/frontend"], command: bash scripts/gpu/frontend_speed.sh
+#   GPU machine: bash scripts/gpu/frontend_speed.sh    (nothing to carry: it has numba, numpy, OpenCV, scikit-learn)
 #   dry run:     OUT=/tmp/fs RUNS=2 PARALLEL=1 BENCH_ARGS="--scale 0.25 --duration-s 0.06 --repeat 1 --warmup 0" \
-#                  bash scripts/gpu/frontend_speed.sh                # uses this machine's numba
+#                  bash scripts/gpu/frontend_speed.sh
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/gpu/lib.sh
-out=${OUT:-outputs/frontend_speed}; runs=${RUNS:-8}; parallel=${PARALLEL:-4}
+results=${OUT:-outputs/frontend_speed}; out=$(mktemp -d); trap 'rm -rf "$out"' EXIT; runs=${RUNS:-8}; parallel=${PARALLEL:-4}
 read -r -a bench_args <<< "${BENCH_ARGS:-}"
-mkdir -p "$out"
-if ! python -c "import numba" 2>/dev/null; then
-  [[ -f .gpu/frontend/site.tar.xz ]] || { echo "frontend_speed: no numba here and no .gpu/frontend/site.tar.xz (run scripts/gpu/pack_frontend.sh and carry .gpu/frontend)"; exit 2; }
-  site=$HOME/frontend_site
-  rm -rf "$site" && mkdir -p "$site" && xz -dc .gpu/frontend/site.tar.xz | tar -C "$site" --strip-components=1 -xf - || exit 2
-  export PYTHONPATH=$PYTHONPATH:$site
-fi
 export NUMBA_CACHE_DIR=${NUMBA_CACHE_DIR:-$HOME/.cache/numba_frontend_speed}
 { lscpu; python -c "import sys, cv2, numba, numpy, sklearn; print(sys.version.split()[0], 'numpy', numpy.__version__, 'numba', numba.__version__, 'opencv', cv2.__version__, 'scikit-learn', sklearn.__version__)"; } > "$out/machine.txt" 2>&1 \
   || { cat "$out/machine.txt"; echo "frontend_speed: the frontend's packages do not import"; exit 2; }
@@ -42,4 +35,6 @@ for (( k = 0; k < runs; k += parallel )); do
   for pid in "${pids[@]}"; do wait "$pid" || echo "frontend_speed: a run failed (see its log)"; done
   echo "frontend_speed: $(( k + ${#pids[@]} )) of $runs runs done"
 done
-python scripts/gpu/summarize_frontend_speed.py "$out"/run_*.json | tee "$out/summary.txt"
+python scripts/gpu/summarize_frontend_speed.py "$out"/run_*.json > "$out/summary.txt"
+mkdir -p "$results" && tar -czf "$results/frontend_speed.tgz" -C "$out" . && cp "$out"/{machine,table_alone,summary}.txt "$results/"
+cat "$out/summary.txt"

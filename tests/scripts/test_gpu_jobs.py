@@ -80,8 +80,10 @@ def test_frontend_speed_dry_run_on_this_machine(tmp_path):
     env.pop("PYTHONPATH", None)
     job = subprocess.run(["bash", "scripts/gpu/frontend_speed.sh"], cwd=ROOT_DIR, env=env, capture_output=True, text=True, timeout=600)
     assert job.returncode == 0, job.stdout + job.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frontend_speed.tgz", "machine.txt", "summary.txt", "table_alone.txt"]
     assert "| rate Mev/s |" in (tmp_path / "table_alone.txt").read_text()
-    assert [len(json.loads((tmp_path / f"run_{k}.json").read_text())) for k in (1, 2)] == [1, 1]
+    with tarfile.open(tmp_path / "frontend_speed.tgz") as tar:
+        assert [len(json.load(tar.extractfile(f"./run_{k}.json"))) for k in (1, 2)] == [1, 1]
     summary = (tmp_path / "summary.txt").read_text()
     assert "| run_1 |" in summary and "| run_2 |" in summary and summary.count(" of 2 runs") == 2
     assert job.stdout.rstrip().endswith(summary.rstrip().splitlines()[-1])
