@@ -18,8 +18,10 @@ Example: PYTHONPATH=$PWD taskset -c 1 python scripts/benchmark_frontend.py --rat
 from __future__ import annotations
 
 import argparse
+import cProfile
 import json
 import os
+import pstats
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -51,6 +53,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         "simulation ran up to half again slower: cold caches, first touches of the frontend's buffers)")
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = the one-core number)")
     parser.add_argument("--scale", type=float, default=1.0, help="camera resolution relative to 640x480 (small for a quick check)")
+    parser.add_argument("--profile", type=int, default=0, metavar="N", help="after the timing, one more pass over each stream under cProfile, "
+                        "printing the N functions with the most own time per update (each compiled kernel and OpenCV call counts as one; "
+                        "the profiler slows the Python between them; 0: none)")
     parser.add_argument("--json", type=Path, default=None, help="also write the table's rows here (with the per-pass medians)")
     return parser.parse_args(argv)
 
@@ -123,6 +128,20 @@ def time_updates(events, window_us: int, step_us: int, camera: CameraModel, grav
     return np.asarray(wall), np.asarray(cpu), np.asarray(detected, dtype=bool)
 
 
+def print_profile(events, window_us: int, step_us: int, camera: CameraModel, gravity_fit: bool, rim_fit: bool, top: int) -> None:
+    """One pass of :func:`timed_steps` under cProfile: the ``top`` functions by own time, per update (every update
+    of the pass, the first partial windows too)."""
+    profiler = cProfile.Profile()
+    updates = len(profiler.runcall(lambda: list(timed_steps(events, window_us, step_us, camera, gravity_fit, rim_fit))))
+    stats = pstats.Stats(profiler).stats  # (file, line, function) -> (primitive calls, calls, own s, cumulative s, callers)
+    print(f"\nprofile of one pass at {events.rate_ev_s / 1e6:.1f} Mev/s ({updates} updates, {window_us / 1e3:g} ms window), by own time:")
+    print("| function | where | own ms per update | calls per update |")
+    print("|---|---|---:|---:|")
+    for (file, line, function), (_, calls, own_s, _, _) in sorted(stats.items(), key=lambda item: -item[1][2])[:top]:
+        where = "built-in" if file == "~" else f"{Path(file).parent.name}/{Path(file).name}:{line}"
+        print(f"| {function} | {where} | {own_s / updates * 1e3:.3f} | {calls / updates:.1f} |")
+
+
 def benchmark_camera(scale: float) -> CameraModel:
     """The reference DVXplorer calibration, scaled in resolution."""
     if not 0 < scale <= 1:
@@ -134,8 +153,8 @@ def benchmark_camera(scale: float) -> CameraModel:
 def main(argv: list[str] | None = None) -> list[dict]:
     """Run the benchmark, print its table and return its rows."""
     args = parse_args(argv)
-    if args.repeat < 1 or args.warmup < 0:
-        raise SystemExit(f"--repeat must be at least 1 and --warmup at least 0, got {args.repeat}, {args.warmup}")
+    if args.repeat < 1 or args.warmup < 0 or args.profile < 0:
+        raise SystemExit(f"--repeat must be at least 1, --warmup and --profile at least 0, got {args.repeat}, {args.warmup}, {args.profile}")
     cv2.setNumThreads(args.threads)
     camera = benchmark_camera(args.scale)
     rows, probes = [], {}
@@ -157,6 +176,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
             rows.append(row)
             print(f"  {rate:.1f} Mev/s, {window_ms:.0f} ms window: median CPU {row['cpu_median_ms']:.2f} ms, p95 {row['cpu_p95_ms']:.2f} ms"
                   f" (per pass: {', '.join(f'{m:.2f}' for m in row['pass_medians_ms'])})", flush=True)
+            if args.profile:
+                print_profile(events, int(window_ms * 1e3), int(step_ms * 1e3), camera, args.gravity_fit == "on", args.rim_fit == "on", args.profile)
     print(f"\n{camera.width}x{camera.height}, a step every {step_ms:g} ms, CPU time per step (push_events + update) on one thread")
     print("| rate Mev/s | window ms | events/window | CPU median ms | CPU p95 ms | CPU median, ball found ms | wall median ms | real-time factor | ball found | updates |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
