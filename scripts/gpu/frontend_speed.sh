@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One call on the GPU machine, for its CPU only: the event frontend's benchmark (scripts/benchmark_frontend.py) on
-# cores of its own (the project takes absolute times from that machine; this one has 2 cores). First the whole
+# cores of its own (the project takes its absolute times from that machine). First the whole
 # table alone on one core, then RUNS runs of the 2 and 24 Mev/s rows, PARALLEL at a time, each pinned to a core of
 # its own (one logical CPU per physical core; core 0 is left to the system). The device hands back at most 8
 # files, so $OUT gets machine.txt, table_alone.txt, summary.txt (printed last: the runs' medians and how many meet

@@ -35,6 +35,8 @@ def main(argv: list[str] | None = None) -> int:
             rows = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError) as error:
             raise SystemExit(f"{path}: not a benchmark_frontend.py --json output ({error})")
+        if not (isinstance(rows, list) and rows and all(isinstance(row, dict) and {"rate_mev_s", "cpu_median_ms", "real_time_factor"} <= row.keys() for row in rows)):
+            raise SystemExit(f"{path}: not a benchmark_frontend.py --json output (no rows with a rate, a median and a real-time factor)")
         slow.append(row_near(rows, 2.0))
         fast.append(row_near(rows, 24.0))
         print(f"| {path.stem} | {slow[-1]['cpu_median_ms']:.2f} | {fast[-1]['cpu_median_ms']:.2f} | {fast[-1]['real_time_factor']:.2f} |")

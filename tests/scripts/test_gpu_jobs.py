@@ -87,3 +87,11 @@ def test_frontend_speed_dry_run_on_this_machine(tmp_path):
     summary = (tmp_path / "summary.txt").read_text()
     assert "| run_1 |" in summary and "| run_2 |" in summary and summary.count(" of 2 runs") == 2
     assert job.stdout.rstrip().endswith(summary.rstrip().splitlines()[-1])
+
+
+def test_frontend_speed_summary_names_a_file_that_is_not_a_benchmark_output(tmp_path):
+    for name, text in (("empty.json", "[]"), ("broken.json", "{"), ("other.json", '[{"rate_mev_s": 2.0}]')):
+        (tmp_path / name).write_text(text)
+        summary = subprocess.run(["python", "scripts/gpu/summarize_frontend_speed.py", str(tmp_path / name)], cwd=ROOT_DIR,
+                                 capture_output=True, text=True)
+        assert summary.returncode == 1 and summary.stderr.strip().startswith(f"{tmp_path / name}: not a benchmark_frontend.py --json output")
