@@ -16,7 +16,9 @@ detections jump by metres; waiting for the median to settle trades a few fronten
 latency for a usable target. Points farther than ``max_target_offset_m`` from the nominal net,
 or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can catch.
 With ``refine_while_latched`` a median that has settled again on a newer estimate moves the latched
-point, until the predicted impact is less than ``refine_until_s`` away. With ``preview_before_latch``
+point, until the predicted impact is less than ``refine_until_s`` away; with ``refine_latched_within_s``
+only for a throw latched less than that before its impact (a slow lob latched early keeps its point: the
+robot's own lunge makes the later estimates worse, not better). With ``preview_before_latch``
 a settled median still outside the window is the target already. Which of these a runner uses is
 its strategy (target_strategies.py); docs/experiments/latch.md says how the default was chosen.
 """
@@ -43,6 +45,9 @@ class NetTargetConfig:
     max_time_to_impact_s: float = 2.0  # a 5 m/s throw from 4 m arrives within a second
     refine_while_latched: bool = False  # True: a median that settles again moves the latched point...
     refine_until_s: float = 0.15  # ...until the predicted impact is less than this away (then it stays)
+    # With refine_while_latched: refine only a throw latched less than this before its predicted impact (a fast
+    # throw, latched on few detections); one latched earlier keeps its point (None: refine every throw).
+    refine_latched_within_s: float | None = None
     # A settled median latches only once the impact is this near (None: at any time, the rule before
     # the window); the commit above still latches later. Chosen on recorded throws (docs/experiments/latch.md).
     stable_latch_within_s: float | None = 0.4
@@ -75,12 +80,15 @@ class NetTargetSelector:
             raise ValueError(f"stable_latch_within_s must be positive or None, got {config.stable_latch_within_s}")
         if not (np.isfinite(config.refine_until_s) and config.refine_until_s >= 0):
             raise ValueError(f"refine_until_s must be a non-negative time, got {config.refine_until_s}")
+        if config.refine_latched_within_s is not None and not config.refine_latched_within_s > 0:
+            raise ValueError(f"refine_latched_within_s must be positive or None, got {config.refine_latched_within_s}")
         self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
         self.config = config
         self.latched_world: np.ndarray | None = None
         self.latch_t_us: int | None = None
         self.latched_impact_t_us: int | None = None
         self.release_t_us: int | None = None
+        self.refining = False  # whether the latched point may still move (refine_while_latched, and latched in time)
         self.stable_updates = 0
         self.preview_world: np.ndarray | None = None
         self._previous_point_w: np.ndarray | None = None
@@ -109,7 +117,7 @@ class NetTargetSelector:
         the estimator does not say; then every update counts as new).
         """
         self._release_if_due(t_us)
-        if self.latched and not self.config.refine_while_latched:
+        if self.latched and not self.refining:
             return
         if self._usable(impact_point_b, time_to_impact_s):
             # Kept and compared in the world frame: it stays valid if the frontend later loses the ball,
@@ -150,6 +158,8 @@ class NetTargetSelector:
         self.latched_world, self.latch_t_us, self.preview_world = point_world, t_us, None
         self.latched_impact_t_us = impact_t_us
         self.release_t_us = self._release_time(impact_t_us)
+        within = self.config.refine_latched_within_s
+        self.refining = self.config.refine_while_latched and (within is None or impact_t_us - t_us < within * 1e6)
         self.latch_count += 1
 
     def _refine(self, point_world: np.ndarray, impact_t_us: int) -> None:
@@ -184,7 +194,7 @@ class NetTargetSelector:
 
     def _release_if_due(self, t_us: int) -> None:
         if self.release_t_us is not None and t_us >= self.release_t_us:
-            self.latched_world, self.release_t_us, self.latched_impact_t_us = None, None, None
+            self.latched_world, self.release_t_us, self.latched_impact_t_us, self.refining = None, None, None, False
             self._forget_estimates()
             self.release_count += 1
 

@@ -8,6 +8,8 @@ line (``--strategy``) and the evaluation name one choice instead of combining fl
   is already the target, so a slow policy starts moving earlier.
 - ``refine``: as ``preview``, and after the latch every median that settles again moves the target,
   until the predicted impact is ``refine_until_s`` away (then it stays).
+- ``refine_fast``: as ``latch``, but a throw latched less than 0.35 s before its impact (a fast one,
+  latched on few detections) is refined as ``refine`` refines; a slow lob latched early keeps its point.
 
 ``refine`` is the runner's default since the catcher (session 14): a policy that reaches in 0.2 s can
 follow a target that improves while it moves; docs/experiments/latch.md says what each caught in the
@@ -26,11 +28,12 @@ class TargetStrategy:
     summary: str
     preview_before_latch: bool
     refine_while_latched: bool
+    refine_latched_within_s: float | None = None  # refine only throws latched this near their impact (None: all)
 
     def configure(self, config: NetTargetConfig) -> NetTargetConfig:
         """``config`` with this strategy's switches (its other settings, e.g. the latch window, kept)."""
         return replace(config, preview_before_latch=self.preview_before_latch,
-                       refine_while_latched=self.refine_while_latched)
+                       refine_while_latched=self.refine_while_latched, refine_latched_within_s=self.refine_latched_within_s)
 
 
 TARGET_STRATEGIES: dict[str, TargetStrategy] = {
@@ -38,6 +41,8 @@ TARGET_STRATEGIES: dict[str, TargetStrategy] = {
     "preview": TargetStrategy("a settled median is the target before the latch window opens", True, False),
     "refine": TargetStrategy("preview, then each median that settles again moves the latched target until "
                              "--refine-until-s before the impact", True, True),
+    "refine_fast": TargetStrategy("latch; a throw latched less than 0.35 s before its impact is then refined as by "
+                                  "refine", False, True, 0.35),
 }
 
 

@@ -104,3 +104,24 @@ def test_a_preview_is_dropped_once_its_ball_has_passed():
     selector.observe(IMPACT_US + 10_000, None, None, None, BASE_POSE)
     assert selector.preview_world is None
     np.testing.assert_allclose(selector.target_b(IMPACT_US + 10_000, BASE_POSE), NET_B)
+
+
+@pytest.mark.parametrize("within_s, latch_window_s, latch_us, refined", [
+    (None, 0.4, 310_000, True),  # refine every throw
+    (0.35, 0.4, 310_000, False),  # latched 0.395 s before the impact (a slow lob's early latch): kept
+    (0.35, 0.2, 410_000, True),  # latched by the commit 0.295 s before: refined
+])
+def test_only_a_throw_latched_near_its_impact_is_refined(within_s, latch_window_s, latch_us, refined):
+    selector = NetTargetSelector(NET_B, NetTargetConfig(stable_latch_within_s=latch_window_s, refine_while_latched=True,
+                                                        refine_until_s=0.0, refine_latched_within_s=within_s))
+    feed(selector, 200_000, [POINT_B] * ((latch_us - 200_000) // 10_000 + 1))  # up to the latch
+    assert selector.latch_t_us == latch_us and selector.refining == refined
+    moved = POINT_B + [0.0, 0.1, 0.0]
+    feed(selector, latch_us + 10_000, [moved] * 6)  # settles again on a point 0.1 m away (counts restart: new detections)
+    np.testing.assert_allclose(selector.latched_world, moved if refined else POINT_B)
+    assert selector.refine_count == int(refined)
+
+
+def test_a_bad_refine_latch_time_is_refused():
+    with pytest.raises(ValueError, match="refine_latched_within_s must be positive or None"):
+        NetTargetSelector(NET_B, NetTargetConfig(refine_latched_within_s=0.0))

@@ -10,12 +10,12 @@ from legged_catch.onboard.runner import RunnerConfig
 from legged_catch.onboard.target_strategies import DEFAULT_STRATEGY, TARGET_STRATEGIES, default_target_config, strategy_of
 
 
-@pytest.mark.parametrize("name, preview, refine", [("latch", False, False), ("preview", True, False),
-                                                   ("refine", True, True)])
-def test_each_strategy_sets_its_switches_and_keeps_the_rest(name, preview, refine):
+@pytest.mark.parametrize("name, preview, refine, refine_within_s", [("latch", False, False, None), ("preview", True, False, None),
+                                                                    ("refine", True, True, None), ("refine_fast", False, True, 0.35)])
+def test_each_strategy_sets_its_switches_and_keeps_the_rest(name, preview, refine, refine_within_s):
     base = NetTargetConfig(stable_latch_within_s=0.5, refine_until_s=0.1)
     config = TARGET_STRATEGIES[name].configure(base)
-    assert (config.preview_before_latch, config.refine_while_latched) == (preview, refine)
+    assert (config.preview_before_latch, config.refine_while_latched, config.refine_latched_within_s) == (preview, refine, refine_within_s)
     assert config.stable_latch_within_s == 0.5 and config.refine_until_s == 0.1
     assert strategy_of(config) == name
 
