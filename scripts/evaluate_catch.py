@@ -115,7 +115,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--strategy", choices=tuple(TARGET_STRATEGIES), default=None,
                         help="the runner's target strategy (default: the runner's; docs/onboard.md)")
     parser.add_argument("--refine-until-s", type=float, default=None,
-                        help="the runner's --refine-until-s for --strategy refine (default: the runner's)")
+                        help="the runner's --refine-until-s for the strategies that refine (default: the runner's)")
     parser.add_argument("--stable-latch-within-s", type=_checked_by(parse_optional_seconds), default=None,
                         help="the runner's latch window in seconds, or 'none' (default: the runner's; docs/onboard.md)")
     parser.add_argument("--commit-time-to-impact-s", type=float, default=None,

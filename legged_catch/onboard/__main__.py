@@ -57,7 +57,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="how estimates become the net target (default %(default)s): "
                              + "; ".join(f"{name}: {s.summary}" for name, s in TARGET_STRATEGIES.items()))
     parser.add_argument("--refine-until-s", type=float, default=NetTargetConfig.refine_until_s,
-                        help="--strategy refine: a latched target stops moving once the impact is this near")
+                        help="--strategy refine, refine_fast: a latched target stops moving once the impact is this near")
     parser.add_argument("--estimate-latency-ms", type=parse_latency_ms, dest="estimate_latency_s",
                         default=RunnerConfig.estimate_latency_s,
                         help="act on an estimate this long (robot time) after its update, or 'measured': after the "

@@ -11,9 +11,10 @@ line (``--strategy``) and the evaluation name one choice instead of combining fl
 - ``refine_fast``: as ``latch``, but a throw latched less than 0.35 s before its impact (a fast one,
   latched on few detections) is refined as ``refine`` refines; a slow lob latched early keeps its point.
 
-``refine`` is the runner's default since the catcher (session 14): a policy that reaches in 0.2 s can
-follow a target that improves while it moves; docs/experiments/latch.md says what each caught in the
-closed loop and how the default was chosen.
+``refine_fast`` is the runner's default since session 25: ``refine`` (the default from session 14, for a
+policy that reaches in 0.2 s) lost the slow lobs, whose later estimates the robot's own lunge makes worse,
+and ``latch`` lost fast throws latched on few detections (docs/experiments/closed_loop.md; latch.md says
+what each caught before).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ TARGET_STRATEGIES: dict[str, TargetStrategy] = {
 }
 
 
-DEFAULT_STRATEGY = "refine"
+DEFAULT_STRATEGY = "refine_fast"
 
 
 def default_target_config() -> NetTargetConfig:

@@ -21,9 +21,10 @@ def test_each_strategy_sets_its_switches_and_keeps_the_rest(name, preview, refin
 
 
 def test_the_command_line_picks_a_strategy_and_defaults_to_the_configs():
-    assert parse_args(["--policy", "p.onnx"]).strategy == DEFAULT_STRATEGY == "refine"
+    assert parse_args(["--policy", "p.onnx"]).strategy == DEFAULT_STRATEGY == "refine_fast"
     assert runner_config(parse_args(["--policy", "p.onnx"])).target == RunnerConfig().target == default_target_config()
-    assert strategy_of(default_target_config()) == "refine" and default_target_config().stable_latch_within_s == 0.4
+    assert strategy_of(default_target_config()) == "refine_fast" and default_target_config().stable_latch_within_s == 0.4
+    assert default_target_config().refine_latched_within_s == 0.35 and not default_target_config().preview_before_latch
     config = runner_config(parse_args(["--policy", "p.onnx", "--strategy", "refine", "--refine-until-s", "0.2",
                                        "--estimate-latency-ms", "12.5"]))
     assert config.target.refine_while_latched and config.target.preview_before_latch

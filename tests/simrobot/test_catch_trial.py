@@ -50,8 +50,8 @@ def test_one_throw_end_to_end(tmp_path, events):
     # The frontend saw the ball: it latched a target near the true impact point (an early latch of a fast throw:
     # 0.05 m with session 17's frontend, 0.17 m since its mask's pixel shift was fixed, docs/experiments/closed_loop.md).
     assert result.latched_target_error_m is not None and result.latched_target_error_m < 0.25
-    # The runner's default strategy (refine) moves the latched target as the estimate improves: this throw's
-    # target ends nearer the impact than it latched (8 cm -> 1 cm when written; 17 cm -> 1 cm now), within the net's radius.
+    # The runner's default strategy (refine_fast) moves the target of a throw latched near its impact as the
+    # estimate improves: this throw's target ends nearer the impact than it latched (8 cm -> 1 cm when written; 17 cm -> 1 cm now), within the net's radius.
     assert result.crossing_target_error_m < min(result.latched_target_error_m + 0.02, 0.15)
     if events == "rehearsed":  # until the latch the robot retraced the rehearsal its events were rendered for
         assert log.replayed_steps > 0 and result.rehearsal_deviation_deg < 1e-9 and result.rehearsal_deviation_m < 1e-9
