@@ -17,8 +17,8 @@ latency for a usable target. Points farther than ``max_target_offset_m`` from th
 or impacts more than ``max_time_to_impact_s`` away, are not throws the robot can catch.
 With ``refine_while_latched`` a median that has settled again on a newer estimate moves the latched
 point, until the predicted impact is less than ``refine_until_s`` away; with ``refine_latched_within_s``
-only for a throw latched less than that before its impact (a slow lob latched early keeps its point: the
-robot's own lunge makes the later estimates worse, not better). With ``preview_before_latch``
+only for a throw latched less than that before its impact (a slow lob latched early keeps its point: in the
+closed loop the refined targets of slow lobs ended farther from the truth than their latched points). With ``preview_before_latch``
 a settled median still outside the window is the target already. Which of these a runner uses is
 its strategy (target_strategies.py); docs/experiments/latch.md says how the default was chosen.
 """

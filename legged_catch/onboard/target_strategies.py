@@ -12,8 +12,8 @@ line (``--strategy``) and the evaluation name one choice instead of combining fl
   latched on few detections) is refined as ``refine`` refines; a slow lob latched early keeps its point.
 
 ``refine_fast`` is the runner's default since session 25: ``refine`` (the default from session 14, for a
-policy that reaches in 0.2 s) lost the slow lobs, whose later estimates the robot's own lunge makes worse,
-and ``latch`` lost fast throws latched on few detections (docs/experiments/closed_loop.md; latch.md says
+policy that reaches in 0.2 s) lost slow lobs, whose refined targets ended farther from the truth than their
+latched points, and ``latch`` lost fast throws latched on few detections (docs/experiments/closed_loop.md; latch.md says
 what each caught before).
 """
 
