@@ -37,13 +37,17 @@ class TargetStrategy:
                        refine_while_latched=self.refine_while_latched, refine_latched_within_s=self.refine_latched_within_s)
 
 
+# refine_fast refines only throws latched this near their impact: a settled median latches inside the 0.4 s
+# window, so a slow lob latches just under 0.4 s; fast throws are first estimated 0.25-0.28 s before.
+FAST_THROW_LATCHED_WITHIN_S = 0.35
+
 TARGET_STRATEGIES: dict[str, TargetStrategy] = {
     "latch": TargetStrategy("the nominal net until the latch, then the latched point", False, False),
     "preview": TargetStrategy("a settled median is the target before the latch window opens", True, False),
     "refine": TargetStrategy("preview, then each median that settles again moves the latched target until "
                              "--refine-until-s before the impact", True, True),
-    "refine_fast": TargetStrategy("latch; a throw latched less than 0.35 s before its impact is then refined as by "
-                                  "refine", False, True, 0.35),
+    "refine_fast": TargetStrategy(f"latch; a throw latched less than {FAST_THROW_LATCHED_WITHIN_S:g} s before its impact is "
+                                  "then refined as by refine", False, True, FAST_THROW_LATCHED_WITHIN_S),
 }
 
 
