@@ -72,16 +72,24 @@ def parse_optional_seconds(text: str) -> float | None:
     return seconds
 
 
+def _check_optional_seconds(name: str, seconds: float | None) -> None:
+    if seconds is not None and not seconds > 0:
+        raise ValueError(f"{name} must be positive or None, got {seconds}")
+
+
+def _sooner_than(time_left_us: int, limit_s: float | None) -> bool:
+    """Whether ``time_left_us`` is under ``limit_s`` (None: no limit)."""
+    return limit_s is None or time_left_us < limit_s * 1e6
+
+
 class NetTargetSelector:
     def __init__(self, net_offset_b: np.ndarray, config: NetTargetConfig = NetTargetConfig()):
         if config.latch_after_stable_updates < 1 or not config.stability_tolerance_m > 0:
             raise ValueError(f"latch_after_stable_updates must be >= 1 and stability_tolerance_m > 0, got {config}")
-        if config.stable_latch_within_s is not None and not config.stable_latch_within_s > 0:
-            raise ValueError(f"stable_latch_within_s must be positive or None, got {config.stable_latch_within_s}")
+        _check_optional_seconds("stable_latch_within_s", config.stable_latch_within_s)
         if not (np.isfinite(config.refine_until_s) and config.refine_until_s >= 0):
             raise ValueError(f"refine_until_s must be a non-negative time, got {config.refine_until_s}")
-        if config.refine_latched_within_s is not None and not config.refine_latched_within_s > 0:
-            raise ValueError(f"refine_latched_within_s must be positive or None, got {config.refine_latched_within_s}")
+        _check_optional_seconds("refine_latched_within_s", config.refine_latched_within_s)
         self.net_offset_b = np.asarray(net_offset_b, dtype=np.float64)
         self.config = config
         self.latched_world: np.ndarray | None = None
@@ -151,15 +159,13 @@ class NetTargetSelector:
 
     def _stable_latch_allowed(self, time_left_us: int) -> bool:
         """Early medians that merely look settled are often off; more detections come by waiting."""
-        within = self.config.stable_latch_within_s
-        return within is None or time_left_us < within * 1e6
+        return _sooner_than(time_left_us, self.config.stable_latch_within_s)
 
     def _latch(self, t_us: int, point_world: np.ndarray, impact_t_us: int) -> None:
         self.latched_world, self.latch_t_us, self.preview_world = point_world, t_us, None
         self.latched_impact_t_us = impact_t_us
         self.release_t_us = self._release_time(impact_t_us)
-        within = self.config.refine_latched_within_s
-        self.refining = self.config.refine_while_latched and (within is None or impact_t_us - t_us < within * 1e6)
+        self.refining = self.config.refine_while_latched and _sooner_than(impact_t_us - t_us, self.config.refine_latched_within_s)
         self.latch_count += 1
 
     def _refine(self, point_world: np.ndarray, impact_t_us: int) -> None:
